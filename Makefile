@@ -1,0 +1,38 @@
+# make demo: create .venv if missing, then run the demo.
+# make test: create .venv if missing, then run the test suite (and ruff).
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+PACKAGES := tamp_planner tamp_sim_bridge tamp_ur5_driver
+export AMENT_PREFIX_PATH := $(abspath $(VENV))
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+
+.PHONY: demo test test-slow lint env clean
+
+env: $(STAMP)
+
+$(STAMP): ros_ws/requirements.txt $(foreach p,$(PACKAGES),$(p)/setup.py)
+	@$(PYTHON) -m venv --help >/dev/null 2>&1 || { apt-get update -qq && apt-get install -y -qq python3-venv; }
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -r ros_ws/requirements.txt
+	$(PY) -m pip install -q $(foreach p,$(PACKAGES),-e ./$(p))
+	touch $@
+
+demo: $(STAMP)
+	$(VENV)/bin/tamp episode --task push-high --planner tampc --uncertainty medium --seed 1 ; \
+	$(VENV)/bin/tamp episode --task push-low --planner tampc --uncertainty medium --seed 1
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+
+test: $(STAMP) lint
+	$(PY) -m pytest -m "not slow"
+
+test-slow: $(STAMP)
+	$(PY) -m pytest -m slow
+
+clean:
+	rm -rf $(VENV) .pytest_cache

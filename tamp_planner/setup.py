@@ -1,0 +1,20 @@
+"""ament_python package tamp_planner; also installs with pip (pip install -e tamp_planner)."""
+
+from setuptools import find_packages, setup
+
+PACKAGE = "tamp_planner"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    description="Task-adaptive pushing planner (TAMPC, UAMPC, MPC) on MuJoCo, and its node.",
+    packages=find_packages(exclude=["test", "tests"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    python_requires=">=3.10",
+    entry_points={"console_scripts": ["tamp = tamp_planner.cli:main"]},
+)

@@ -1,0 +1,108 @@
+"""`tamp`: the command line of the planning core.
+
+    tamp scene --task push-high --seed 3            # print a generated scene as YAML
+    tamp episode --task push-low --planner tampc --uncertainty medium --seed 1 [--json]
+
+Exit status of `episode`: 0 success, 1 failure, 2 bad flag or scene file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+from .config import TIME_LIMIT_S, UNCERTAINTY_LEVELS, PlannerConfig, parse_uncertainty
+from .episode import EpisodeResult, run_episode
+from .planners import PLANNERS
+from .scene import Scene, SceneError, load_scene
+from .tasks import GENERATORS, make_scene
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that prints a one-line reason and exits 2 on bad flags."""
+
+    def error(self, message: str) -> None:  # noqa: D102
+        self.exit(2, f"tamp: error: {message}\n")
+
+
+def _uncertainty(text: str) -> float:
+    try:
+        return parse_uncertainty(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="tamp", description="Task-adaptive pushing: planning core commands.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sc = sub.add_parser("scene", help="print a generated scene as YAML")
+    sc.add_argument("--task", required=True, choices=sorted(GENERATORS))
+    sc.add_argument("--seed", type=int, required=True)
+    ep = sub.add_parser("episode", help="run one closed-loop episode in-process")
+    ep.add_argument("--task", required=True, choices=sorted(GENERATORS))
+    ep.add_argument("--planner", default="tampc", choices=PLANNERS)
+    ep.add_argument("--uncertainty", type=_uncertainty, default=UNCERTAINTY_LEVELS["medium"],
+                    metavar="none|low|medium|high|B",
+                    help="slope b of the noise variance b*||u|| (default: medium = 0.075)")
+    ep.add_argument("--seed", type=int, default=0, help="scene seed and random streams")
+    ep.add_argument("--scene", metavar="FILE", help="a YAML scene instead of the generated one")
+    ep.add_argument("--time-limit", type=float, default=TIME_LIMIT_S, metavar="S",
+                    help="fail with 'timeout' after S s of planning plus execution (default 180)")
+    ep.add_argument("--json", action="store_true", help="print one JSON object on one line")
+    ep.add_argument("--progress", action="store_true", help="print each action as it runs")
+    return p
+
+
+def _summary(r: EpisodeResult) -> str:
+    outcome = "SUCCESS" if r.success else f"FAILED ({r.failure})"
+    speeds = ", ".join(f"{s:.2f}" for s in r.action_speeds)
+    mean_dec = r.planning_time_s / max(1, r.n_actions)
+    return (
+        f"{r.scene}: {r.planner} at b={r.uncertainty_b:g}: {outcome}\n"
+        f"  {r.n_actions} actions, speeds [{speeds}] m/s\n"
+        f"  total {r.total_time_s:.2f} s = planning {r.planning_time_s:.2f} s "
+        f"+ execution {r.execution_time_s:.2f} s (mean decision {mean_dec:.3f} s)"
+    )
+
+
+def _load(args: argparse.Namespace) -> Scene:
+    scene = load_scene(args.scene) if args.scene else make_scene(args.task, args.seed)
+    if args.scene:
+        scene.meta.setdefault("generator", args.task)
+    return scene
+
+
+def _episode(args: argparse.Namespace) -> int:
+    try:
+        scene = _load(args)
+    except (SceneError, OSError) as exc:
+        print(f"tamp: error: scene {args.scene}: {exc}", file=sys.stderr)
+        return 2
+
+    def progress(i: int, decision, _state) -> None:
+        print(f"  action {i}: {decision.speed:.3f} m/s, decided in "
+              f"{decision.decision_time_s:.3f} s", file=sys.stderr, flush=True)
+
+    if not args.time_limit > 0:
+        print("tamp: error: --time-limit must be > 0", file=sys.stderr)
+        return 2
+    result = run_episode(scene, args.planner, args.uncertainty, args.seed, PlannerConfig(),
+                         time_limit_s=args.time_limit,
+                         on_action=progress if args.progress else None)
+    print(json.dumps(result.to_dict()) if args.json else _summary(result))
+    return 0 if result.success else 1
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the `tamp` console script."""
+    args = _parser().parse_args(argv)
+    if args.command == "scene":
+        print(make_scene(args.task, args.seed).to_yaml(), end="")
+        return 0
+    return _episode(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

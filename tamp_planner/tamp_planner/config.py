@@ -1,0 +1,197 @@
+"""Every tunable value of the planner, each with a named default and a note.
+
+"paper" means the value comes from Agboh & Dogar, "Pushing Fast and Slow";
+"chosen" means the paper leaves it open and we picked it, with the reason.
+Units: metres, seconds, radians, kilograms.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+#: Uncertainty levels of Sec. 8.1: the slope b of the variance function beta(u) = b*||u||. (paper)
+UNCERTAINTY_LEVELS: dict[str, float] = {"none": 0.0, "low": 0.05, "medium": 0.075, "high": 0.1}
+
+#: Episode time limit: planning plus execution, Sec. 8.1 "timeout of 3 minutes". (paper)
+TIME_LIMIT_S = 180.0
+
+
+def parse_uncertainty(level: str | float) -> float:
+    """Turn a level name (none/low/medium/high) or a number into the slope b >= 0.
+
+    Raises ValueError naming the accepted values for anything else.
+    """
+    if isinstance(level, (int, float)) and not isinstance(level, bool):
+        b = float(level)
+    elif isinstance(level, str) and level.strip().lower() in UNCERTAINTY_LEVELS:
+        return UNCERTAINTY_LEVELS[level.strip().lower()]
+    else:
+        try:
+            b = float(level)
+        except (TypeError, ValueError):
+            names = ", ".join(UNCERTAINTY_LEVELS)
+            raise ValueError(
+                f"uncertainty must be one of {names} or a number >= 0, got {level!r}"
+            ) from None
+    if not math.isfinite(b) or b < 0.0:
+        raise ValueError(f"uncertainty b must be a finite number >= 0, got {level!r}")
+    return b
+
+
+@dataclass(frozen=True)
+class PhysicsConfig:
+    """MuJoCo settings shared by the planning and the execution world."""
+
+    #: Physics step h (s). chosen: the largest step whose planning error against a 1 ms
+    #: reference stays bounded (tests/test_physics_accuracy.py); speed is mostly physics.
+    timestep: float = 0.005
+    #: tau, the period over which the variance b*||u|| of Eq. 11 accrues (s). A physics step h
+    #: gets variance b*||u||*h/tau, so the spread does not depend on h. chosen: the paper does
+    #: not give its step; with tau = 0.1 s a single fast push (0.7 m/s) on the high-accuracy
+    #: strip at b = 0.1 ends with a 0.1-0.25 m lateral spread and a push at half that speed
+    #: with 1-5 cm, the regime in which the paper's Fig. 7 separates the planners.
+    noise_period: float = 0.1
+    #: Constraint solver iterations. chosen: contacts here are few and simple.
+    solver_iterations: int = 30
+    #: Gain of the gripper's velocity actuators (N*s/m, N*m*s/rad). chosen: tracks the
+    #: commanded velocity within a few ms against the heaviest object (0.8 kg).
+    gripper_kv: float = 800.0
+    #: Friction of the table surface; MuJoCo takes the larger of two touching geoms, so a
+    #: low table value lets each object's own coefficient (0.2-0.6) govern. chosen.
+    table_friction: float = 0.1
+    #: Friction of the gripper's palm and fingers. chosen: rubber-padded fingers.
+    gripper_friction: float = 0.8
+
+
+@dataclass(frozen=True)
+class CostWeights:
+    """Weights of Eq. 4 and the terminal costs of Sec. 6."""
+
+    #: w_e, edge cost weight. chosen: one sample outside the safe zone must outweigh several
+    #: extra actions (k_act), so that risky fast pushes lose on narrow tables.
+    w_edge: float = 100.0
+    #: k in w_e*exp(k*d_P) (1/m). chosen: cost grows e-fold every 2.5 cm past the safe zone.
+    k_edge: float = 40.0
+    #: w_s, environment disturbance weight (1/m^2). chosen: small; motion of other objects.
+    w_disturb: float = 1.0
+    #: k_act, constant cost per action. chosen: the unit against which time is traded.
+    k_act: float = 1.0
+    #: w_f, terminal cost weight (1/m^2). chosen: 3 cm outside the goal costs about one action.
+    w_final: float = 1000.0
+    #: w_phi, weight of the gripper-to-target angle in the grasp terminal cost (m^2/rad^2).
+    w_phi: float = 0.05
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Settings of Alg. 1-4 and the baselines of Sec. 7."""
+
+    #: Delta_t, duration of one action (s). chosen: a single 0.5 s push covers a low-accuracy
+    #: table in one action (Fig. 1) at speeds a UR5 reaches.
+    dt: float = 0.5
+    #: t_rest, settling time after each action before the state is judged (s). chosen: the
+    #: slowest object (friction 0.2) stops within 0.35 s after a 0.8 m/s push.
+    t_rest: float = 0.4
+    #: Also settle for t_rest before the optimizer's terminal cost. chosen: a fast push's object
+    #: keeps sliding after the gripper stops; judging it in flight misleads the optimizer.
+    settle_before_terminal: bool = True
+    #: n_min, n_max: fewest and most actions in a candidate (Alg. 2). chosen: 1 allows the
+    #: single fast push of Fig. 1; 10 gives speeds down to ~0.06 m/s over 0.3 m.
+    n_min: int = 1
+    n_max: int = 10
+    #: N, number of candidate sequences (Alg. 1). chosen: fast, medium and slow speeds.
+    n_candidates: int = 5
+    #: K, noisy rollouts per optimizer iteration (Alg. 3). paper: "e.g. K=8".
+    k_samples: int = 8
+    #: Q, stochastic samples per candidate first action (Alg. 1). chosen.
+    q_samples: int = 10
+    #: I_max, optimizer iterations (Alg. 3). chosen: enough to fix the straight line's aim.
+    i_max: int = 6
+    #: C_thresh: stop optimizing once the avoidable cost (total minus n*k_act) is below this.
+    #: chosen: the constant k_act per action cannot be optimized away, so it is left out.
+    c_thresh: float = 0.05
+    #: Greedy update (Eq. 8) or MPPI-weighted (Eq. 9). paper: greedy for K=8.
+    update: str = "greedy"
+    #: lambda of Eq. 9. chosen: of the order of one action's cost.
+    mppi_lambda: float = 1.0
+    #: Sampling std of the linear velocity variation, relative to the candidate's speed, and
+    #: its floor (m/s). chosen: explores aim and speed in proportion to the push.
+    nu_linear_rel: float = 0.25
+    nu_linear_min: float = 0.01
+    #: Sampling std of the yaw-rate variation (rad/s). chosen.
+    nu_yaw: float = 0.2
+    #: Sampling std of the finger velocity variation (m/s), clutter task only. chosen.
+    nu_finger: float = 0.02
+    #: MPC's quasi-static pushing speed (m/s) and its horizon in actions (Sec. 7). chosen:
+    #: 3 cm/s keeps an object of the footnote's range within the quasi-static regime.
+    mpc_speed: float = 0.03
+    mpc_horizon: int = 10
+    #: Command limits of the planar gripper (m/s, rad/s, m/s). chosen: UR5 tool speeds.
+    max_linear_speed: float = 1.0
+    max_yaw_rate: float = 1.5
+    max_finger_speed: float = 0.1
+    #: Physics threads for batched rollouts; None = every core. chosen.
+    nthread: int | None = None
+    weights: CostWeights = field(default_factory=CostWeights)
+    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+
+    def __post_init__(self) -> None:
+        checks = {
+            "dt": self.dt > 0,
+            "t_rest": self.t_rest >= 0,
+            "n_min": self.n_min >= 1,
+            "n_max": self.n_max >= self.n_min,
+            "n_candidates": self.n_candidates >= 1,
+            "k_samples": self.k_samples >= 1,
+            "q_samples": self.q_samples >= 1,
+            "i_max": self.i_max >= 0,
+            "update": self.update in ("greedy", "mppi"),
+            "mppi_lambda": self.mppi_lambda > 0,
+            "mpc_speed": self.mpc_speed > 0,
+            "mpc_horizon": self.mpc_horizon >= 1,
+            "max_linear_speed": self.max_linear_speed > 0,
+        }
+        bad = [name for name, ok in checks.items() if not ok]
+        if bad:
+            raise ValueError(f"invalid planner setting {bad[0]}={getattr(self, bad[0])!r}")
+        steps = self.dt / self.physics.timestep
+        if abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
+            raise ValueError(
+                f"dt={self.dt} must be a whole multiple of the physics timestep "
+                f"{self.physics.timestep}"
+            )
+
+    @property
+    def steps_per_action(self) -> int:
+        """Physics steps in one action of length dt."""
+        return round(self.dt / self.physics.timestep)
+
+    @property
+    def settle_steps(self) -> int:
+        """Physics steps in the t_rest settling phase."""
+        return round(self.t_rest / self.physics.timestep)
+
+    def replace(self, **changes: object) -> PlannerConfig:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+
+def config_from_overrides(overrides: dict[str, object]) -> PlannerConfig:
+    """Build a PlannerConfig from flat `name=value` overrides, rejecting unknown names.
+
+    Weight and physics fields are addressed as `weights.w_edge`, `physics.timestep`.
+    """
+    top, weights, physics = {}, {}, {}
+    fields_of = {
+        "": {f.name for f in dataclasses.fields(PlannerConfig)} - {"weights", "physics"},
+        "weights": {f.name for f in dataclasses.fields(CostWeights)},
+        "physics": {f.name for f in dataclasses.fields(PhysicsConfig)},
+    }
+    for key, value in overrides.items():
+        group, _, name = key.rpartition(".")
+        if group not in fields_of or name not in fields_of[group]:
+            raise ValueError(f"unknown planner setting {key!r}")
+        {"": top, "weights": weights, "physics": physics}[group][name] = value
+    return PlannerConfig(weights=CostWeights(**weights), physics=PhysicsConfig(**physics), **top)

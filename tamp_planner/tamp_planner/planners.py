@@ -1,0 +1,158 @@
+"""Alg. 1 (TAMPC, the online MDP solver) and the baselines of Sec. 7 (UAMPC, MPC).
+
+A planner is given the observed state (objects at rest) and returns a `Decision`: the
+action to execute for dt seconds, with what it considered, for logs and /tamp/plan.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .actions import get_action_sequences, quasi_static_sequence
+from .config import PlannerConfig
+from .cost import trajectory_costs
+from .optimizer import Optimized, TrajectoryOptimizer
+from .rollout import Rollouts
+from .world import NU, World
+
+PLANNERS = ("tampc", "uampc", "mpc")
+
+
+@dataclass
+class Decision:
+    """One decision of a planner.
+
+    action: (NU,) velocity command for dt seconds; values: (N,) the value V^i of each
+    candidate's first action (Alg. 1 line 9; MPC: its optimized cost); chosen: index of the
+    executed candidate; candidates: the optimized sequences; samples: (N, Q, nstate) the
+    stochastic next states per candidate (empty for MPC); decision_time_s: wall time.
+    """
+
+    action: np.ndarray
+    values: np.ndarray
+    chosen: int
+    candidates: Optimized
+    samples: np.ndarray
+    decision_time_s: float
+    info: dict = field(default_factory=dict)
+
+    @property
+    def speed(self) -> float:
+        """Linear speed of the chosen action (m/s)."""
+        return float(np.linalg.norm(self.action[:2]))
+
+
+class _Base:
+    """Shared plumbing: a planning world, its rollout pool, the optimizer, an rng."""
+
+    name = "base"
+
+    def __init__(self, world: World, cfg: PlannerConfig, b: float,
+                 rng: np.random.Generator, rollouts: Rollouts | None = None) -> None:
+        self.world, self.cfg, self.b, self.rng = world, cfg, float(b), rng
+        self.rollouts = rollouts or Rollouts(world, cfg.nthread)
+        self.optimizer = TrajectoryOptimizer(world, self.rollouts, cfg)
+        self._warm: np.ndarray | None = None
+
+    def reset(self) -> None:
+        """Forget the warm start (a new episode)."""
+        self._warm = None
+
+    def close(self) -> None:
+        """Release the rollout thread pool."""
+        self.rollouts.close()
+
+    def decide(self, state: np.ndarray) -> Decision:
+        """Choose the next action from the observed state (nstate,)."""
+        t0 = time.perf_counter()
+        decision = self._decide(np.asarray(state, dtype=float))
+        decision.decision_time_s = time.perf_counter() - t0
+        return decision
+
+    def _decide(self, state: np.ndarray) -> Decision:
+        raise NotImplementedError
+
+
+class TAMPC(_Base):
+    """Task-adaptive MPC: Alg. 1 with candidates from n_min to n_max actions."""
+
+    name = "tampc"
+
+    def _candidates(self, state: np.ndarray) -> list[np.ndarray]:
+        cfg = self.cfg
+        warm = self._warm is not None and len(self._warm) > 0
+        fresh = get_action_sequences(self.world, state, cfg.n_min, cfg.n_max,
+                                     cfg.n_candidates - 1 if warm else cfg.n_candidates,
+                                     cfg.dt) if cfg.n_candidates > int(warm) else []
+        return ([self._warm] if warm else []) + fresh
+
+    def evaluate_first_actions(self, state: np.ndarray, first: np.ndarray
+                               ) -> tuple[np.ndarray, np.ndarray]:
+        """Alg. 1 lines 4-9 for N first actions (N, NU): Q stochastic next states each,
+        judged after dt + t_rest. Returns (mean running cost (N,), samples (N, Q, nstate))."""
+        cfg = self.cfg
+        q = cfg.q_samples
+        controls = np.repeat(first, q, axis=0)[:, None, :]
+        ones = np.ones(len(controls), dtype=int)
+        bounds, settled = self.rollouts.sequences(state, controls, ones, cfg.steps_per_action,
+                                                  cfg.settle_steps, self.b, self.rng)
+        costs = trajectory_costs(self.world, bounds, ones, cfg.weights, settled,
+                                 with_terminal=False)
+        mean = costs.total.reshape(len(first), q).mean(axis=1)
+        return mean, settled.reshape(len(first), q, -1)
+
+    def _decide(self, state: np.ndarray) -> Decision:
+        opt = self.optimizer.optimize(state, self._candidates(state), self.rng)
+        first = opt.controls[:, 0]
+        running, samples = self.evaluate_first_actions(state, first)
+        values = running + opt.values[:, 0]
+        chosen = int(np.argmin(values))
+        self._warm = opt.controls[chosen, 1: opt.lengths[chosen]].copy()
+        return Decision(first[chosen].copy(), values, chosen, opt, samples, 0.0,
+                        {"iterations": opt.iterations, "n_actions": opt.lengths.tolist()})
+
+
+class UAMPC(TAMPC):
+    """Uncertainty-aware MPC: TAMPC with n_min = n_max (slow candidates only)."""
+
+    name = "uampc"
+
+    def __init__(self, world: World, cfg: PlannerConfig, b: float,
+                 rng: np.random.Generator, rollouts: Rollouts | None = None) -> None:
+        super().__init__(world, cfg.replace(n_min=cfg.n_max), b, rng, rollouts)
+
+
+class MPC(_Base):
+    """Standard MPC: one quasi-static sequence, optimized deterministically, warm-started
+    with the rest of the previous one (plus a repeat of its last action); no evaluation
+    under uncertainty."""
+
+    name = "mpc"
+
+    def _decide(self, state: np.ndarray) -> Decision:
+        cfg = self.cfg
+        fresh = quasi_static_sequence(self.world, state, cfg.mpc_speed, cfg.mpc_horizon, cfg.dt)
+        if self._warm is not None and len(self._warm) > 0:
+            seq = np.concatenate([self._warm, self._warm[-1:]])[: len(fresh)]
+        else:
+            seq = fresh
+        opt = self.optimizer.optimize(state, [seq], self.rng)
+        n = int(opt.lengths[0])
+        self._warm = opt.controls[0, 1:n].copy()
+        return Decision(opt.controls[0, 0].copy(), opt.costs, 0, opt,
+                        np.empty((1, 0, len(state))), 0.0, {"iterations": opt.iterations})
+
+
+def make_planner(name: str, world: World, cfg: PlannerConfig, b: float,
+                 rng: np.random.Generator, rollouts: Rollouts | None = None) -> _Base:
+    """Planner by name: tampc, uampc or mpc. Raises ValueError for an unknown name."""
+    classes = {"tampc": TAMPC, "uampc": UAMPC, "mpc": MPC}
+    if name not in classes:
+        raise ValueError(f"unknown planner {name!r}; known: {', '.join(PLANNERS)}")
+    return classes[name](world, cfg, b, rng, rollouts)
+
+
+__all__ = ["Decision", "MPC", "NU", "PLANNERS", "TAMPC", "UAMPC", "make_planner"]

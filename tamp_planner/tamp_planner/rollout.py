@@ -1,0 +1,161 @@
+"""Batched rollouts with the stochastic dynamics of Eq. 1, 10 and 11.
+
+Noise model (Eq. 10-11): at every physics step, Gaussian noise mu ~ N(0, beta(u)) is
+added to the planar velocities of the robot (x, y, yaw, fingers) and of every object
+(x, y, yaw), with beta(u) = b*||u||, u the robot's velocity command.
+
+Two readings are made explicit here:
+
+* Variance rate. We read beta as the variance accrued per noise period tau
+  (`PhysicsConfig.noise_period`), so one step of length h gets variance b*||u||*h/tau.
+  The spread after a push is then independent of the physics timestep, and the variance
+  accumulated over an action is proportional to the commanded path length
+  (b*||u||*dt/tau): pushing farther means more uncertainty, as Sec. 2 argues.
+* Impulse form. `mujoco.rollout` takes per-step controls, not per-step velocity edits, so
+  the noise enters as a generalized force qfrc = M0*mu/h (M0 the diagonal joint inertia,
+  `dof_M0`). For an unconstrained dof this gives exactly the velocity change mu within
+  the step, also under the implicit integrator with velocity actuators: perturbing qvel
+  by mu before a step and applying M*mu/h during it both change the next velocity by
+  mu*M/(M + h*kv). tests/test_rollout.py checks this equivalence on a free body.
+"""
+
+from __future__ import annotations
+
+import os
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+
+from .world import NU, STATE_SPEC, World
+
+_CONTROL_SPEC = mujoco.mjtState.mjSTATE_CTRL.value
+_NOISY_SPEC = _CONTROL_SPEC | mujoco.mjtState.mjSTATE_QFRC_APPLIED.value
+
+
+def noise_dofs(world: World) -> np.ndarray:
+    """Dof indices that receive velocity noise: the gripper's 4 and each object's x, y, yaw."""
+    obj = world.index.obj_dof[:, None] + np.array([0, 1, 5])[None, :]
+    return np.concatenate([world.index.grip_dof, obj.ravel()])
+
+
+def noise_force_scale(world: World) -> np.ndarray:
+    """(nv,) force per unit normal sample and per sqrt(b*||u||): M0/sqrt(h*tau), 0 elsewhere."""
+    scale = np.zeros(world.model.nv)
+    dofs = noise_dofs(world)
+    h, tau = world.model.opt.timestep, world.physics.noise_period
+    scale[dofs] = world.model.dof_M0[dofs] / np.sqrt(h * tau)
+    return scale
+
+
+def velocity_noise_force(scale: np.ndarray, ctrl: np.ndarray, b: float,
+                         rng: np.random.Generator) -> np.ndarray:
+    """Generalized forces (..., nv) equivalent to velocity noise N(0, b*||u||*h/tau) per step.
+
+    scale: (nv,) from `noise_force_scale`; ctrl: (..., NU) per-step commands.
+    """
+    speed = np.linalg.norm(ctrl, axis=-1, keepdims=True)
+    std = np.sqrt(b * speed) * scale
+    return std * rng.standard_normal(ctrl.shape[:-1] + scale.shape)
+
+
+def per_step(controls: np.ndarray, steps_per_action: int, extra_steps: int) -> np.ndarray:
+    """Hold each action for steps_per_action steps, then append extra zero-command steps.
+
+    controls: (B, n, NU) -> (B, n*steps_per_action + extra_steps, NU).
+    """
+    held = np.repeat(controls, steps_per_action, axis=1)
+    if extra_steps:
+        pad = np.zeros((controls.shape[0], extra_steps, controls.shape[2]))
+        held = np.concatenate([held, pad], axis=1)
+    return held
+
+
+class Rollouts:
+    """Runs many open-loop control sequences at once on a persistent MuJoCo thread pool."""
+
+    def __init__(self, world: World, nthread: int | None = None) -> None:
+        self.world = world
+        self.nthread = max(1, nthread if nthread is not None else (os.cpu_count() or 1))
+        self._pool = mujoco.rollout.Rollout(nthread=self.nthread if self.nthread > 1 else 0)
+        self._datas = [mujoco.MjData(world.model) for _ in range(self.nthread)]
+        self._scale = noise_force_scale(world)
+        self.steps_simulated = 0  #: running count of physics steps, for benchmarks
+
+    def close(self) -> None:
+        """Stop the thread pool."""
+        self._pool.close()
+
+    def run(self, x0: np.ndarray, ctrl: np.ndarray, b: float = 0.0,
+            rng: np.random.Generator | None = None) -> np.ndarray:
+        """Roll out per-step commands from initial states.
+
+        x0: (nstate,) or (B, nstate) FULLPHYSICS states; ctrl: (B, T, NU) commands per step;
+        b: noise slope (0 = deterministic, else `rng` is required).
+        Returns (B, T, nstate): the state after every step.
+        """
+        ctrl = np.ascontiguousarray(ctrl, dtype=float)
+        batch, steps, nu = ctrl.shape
+        if nu != NU:
+            raise ValueError(f"controls must have {NU} columns, got {nu}")
+        x0 = np.ascontiguousarray(np.broadcast_to(x0, (batch, self.world.index.nstate)))
+        spec = _CONTROL_SPEC
+        if b > 0.0:
+            if rng is None:
+                raise ValueError("a noisy rollout (b > 0) needs an rng")
+            force = velocity_noise_force(self._scale, ctrl, b, rng)
+            ctrl = np.ascontiguousarray(np.concatenate([ctrl, force], axis=-1))
+            spec = _NOISY_SPEC
+        state = np.empty((batch, steps, self.world.index.nstate))
+        sensor = np.empty((batch, steps, self.world.model.nsensordata))
+        self._pool.rollout(self.world.model, self._datas, x0, ctrl, control_spec=spec,
+                           state=state, sensordata=sensor)
+        self.steps_simulated += batch * steps
+        return state
+
+    def sequences(self, x0: np.ndarray, controls: np.ndarray, lengths: np.ndarray,
+                  steps_per_action: int, settle_steps: int, b: float = 0.0,
+                  rng: np.random.Generator | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Roll out action sequences of different lengths, each followed by settling.
+
+        controls: (B, n, NU) actions held steps_per_action steps each, rows past their own
+        length are ignored (treated as zero); lengths: (B,) actions per sequence.
+        Returns (boundaries, settled): boundaries (B, n+1, nstate) is x_0..x_n at action
+        ends (entries past a row's length repeat its last action end), settled (B, nstate)
+        is the state settle_steps after the row's last action.
+        """
+        controls = np.array(controls, dtype=float)
+        lengths = np.asarray(lengths, dtype=int)
+        n = controls.shape[1]
+        controls[np.arange(n)[None, :] >= lengths[:, None]] = 0.0
+        states = self.run(x0, per_step(controls, steps_per_action, settle_steps), b, rng)
+        batch = controls.shape[0]
+        ends = np.minimum(np.arange(1, n + 1)[None, :], lengths[:, None]) * steps_per_action - 1
+        rows = np.arange(batch)[:, None]
+        x0b = np.broadcast_to(x0, (batch, states.shape[-1]))[:, None, :]
+        boundaries = np.concatenate([x0b, states[rows, ends]], axis=1)
+        if settle_steps:
+            settled = states[np.arange(batch), lengths * steps_per_action + settle_steps - 1]
+        else:
+            settled = boundaries[np.arange(batch), lengths]
+        return boundaries, settled
+
+
+def step_world(world: World, ctrl: np.ndarray, b: float, rng: np.random.Generator,
+               nsteps: int, scale: np.ndarray | None = None) -> None:
+    """Advance the world's own MjData nsteps with a constant command and velocity noise.
+
+    The execution-side twin of `Rollouts.run` for one world (the sim bridge's real-time
+    loop, and tests); ctrl: (NU,).
+    """
+    scale = noise_force_scale(world) if scale is None else scale
+    m, d = world.model, world.data
+    d.ctrl[:] = ctrl
+    for _ in range(nsteps):
+        d.qfrc_applied[:] = velocity_noise_force(scale, np.asarray(ctrl), b, rng) if b else 0.0
+        mujoco.mj_step(m, d)
+    d.qfrc_applied[:] = 0.0
+
+
+__all__ = ["Rollouts", "noise_dofs", "noise_force_scale", "per_step", "step_world",
+           "velocity_noise_force", "STATE_SPEC"]

@@ -1,0 +1,104 @@
+"""Scene generators by task name, following Sec. 8.1 and its footnotes.
+
+Every generator takes a seed and returns the same Scene for the same seed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from .scene import Goal, GripperSpec, ObjectSpec, Rect, Scene, Table
+
+#: Footnote ranges (uniform), MuJoCo half sizes: box x-y half-extents, box half-height,
+#: cylinder radius, cylinder half-height (m), mass (kg), friction. (paper)
+BOX_XY = (0.05, 0.075)
+BOX_Z = (0.036, 0.05)
+CYL_R = (0.04, 0.07)
+CYL_Z = (0.04, 0.05)
+MASS = (0.2, 0.8)
+FRICTION = (0.2, 0.6)
+
+#: Table length along y (m) and the start 0.1 m from its lower edge on the centre axis. (paper)
+TABLE_LENGTH = 0.6
+START_FROM_EDGE = 0.1
+#: Std of the start position (m). The footnote says "variance of 0.01 m"; read as a std,
+#: since a 0.1 m std would put starts off a 0.6 m table. chosen.
+START_STD = 0.01
+#: Start yaw of a box, uniform in +-this (rad). chosen: the paper does not say.
+START_YAW = 0.2
+
+#: High accuracy: a narrow strip and a small goal; low accuracy: a wide table, a large goal.
+#: Widths, goal centres and radii (m) are chosen (the paper shows them only in Fig. 1):
+#: the strip leaves the largest box 5 cm either side; the low goal is reached in one push.
+HIGH_WIDTH, HIGH_GOAL, HIGH_RADIUS = 0.25, (0.0, 0.15), 0.04
+LOW_WIDTH, LOW_GOAL, LOW_RADIUS = 1.0, (0.0, 0.1), 0.15
+SAFE_MARGIN = 0.05
+#: Gap (m) between the fingertips and the object at the start. chosen.
+START_GAP = 0.01
+
+
+def random_object(rng: np.random.Generator, name: str, xy: tuple[float, float],
+                  target: bool) -> ObjectSpec:
+    """A box or a cylinder with the footnote's random size, mass and friction."""
+    shape = "box" if rng.random() < 0.5 else "cylinder"
+    if shape == "box":
+        size = (rng.uniform(*BOX_XY), rng.uniform(*BOX_XY), rng.uniform(*BOX_Z))
+        yaw = rng.uniform(-START_YAW, START_YAW)
+    else:
+        size = (rng.uniform(*CYL_R), rng.uniform(*CYL_Z))
+        yaw = 0.0
+    return ObjectSpec(name=name, shape=shape, size=tuple(float(s) for s in size),
+                      mass=float(rng.uniform(*MASS)), friction=float(rng.uniform(*FRICTION)),
+                      pose=(float(xy[0]), float(xy[1]), float(yaw)), target=target)
+
+
+def extent_along_y(obj: ObjectSpec) -> float:
+    """Half-extent (m) of an object's footprint along the table's y axis."""
+    if obj.shape == "cylinder":
+        return obj.size[0]
+    yaw = obj.pose[2]
+    return abs(obj.size[0] * math.sin(yaw)) + abs(obj.size[1] * math.cos(yaw))
+
+
+def _push_scene(seed: int, name: str, width: float, goal: tuple[float, float],
+                radius: float) -> Scene:
+    rng = np.random.default_rng(seed)
+    start = rng.normal((0.0, -TABLE_LENGTH / 2 + START_FROM_EDGE), START_STD)
+    obj = random_object(rng, "object", (float(start[0]), float(start[1])), target=True)
+    gripper = GripperSpec(pose=(obj.pose[0], 0.0, 0.0))
+    gy = obj.pose[1] - extent_along_y(obj) - gripper.reach - START_GAP
+    gripper = GripperSpec(pose=(obj.pose[0], float(gy), 0.0))
+    return Scene(
+        name=f"{name}-{seed}", task="push",
+        table=Table((Rect((0.0, 0.0), (width, TABLE_LENGTH)),)),
+        safe_margin=SAFE_MARGIN, goal=Goal(goal, radius), objects=(obj,), gripper=gripper,
+        meta={"generator": name, "seed": seed},
+    )
+
+
+def push_high(seed: int) -> Scene:
+    """High-accuracy push: a 0.25 m wide strip and a 4 cm goal (Fig. 1, top)."""
+    return _push_scene(seed, "push-high", HIGH_WIDTH, HIGH_GOAL, HIGH_RADIUS)
+
+
+def push_low(seed: int) -> Scene:
+    """Low-accuracy push: a 1 m wide table and a 15 cm goal (Fig. 1, bottom)."""
+    return _push_scene(seed, "push-low", LOW_WIDTH, LOW_GOAL, LOW_RADIUS)
+
+
+GENERATORS: dict[str, Callable[[int], Scene]] = {
+    "push-low": push_low,
+    "push-high": push_high,
+}
+
+
+def make_scene(task: str, seed: int) -> Scene:
+    """The seeded scene of a named task. Raises ValueError for an unknown task."""
+    try:
+        gen = GENERATORS[task]
+    except KeyError:
+        raise ValueError(f"unknown task {task!r}; known: {', '.join(GENERATORS)}") from None
+    return gen(seed)

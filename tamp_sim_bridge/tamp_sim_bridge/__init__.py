@@ -1,0 +1,1 @@
+"""Stochastic MuJoCo execution world behind simulated OptiTrack and UR5 topics."""

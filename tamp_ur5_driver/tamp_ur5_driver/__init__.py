@@ -1,0 +1,1 @@
+"""UR5 (ur_rtde), Robotiq gripper and OptiTrack (NatNet) behind the sim bridge topics."""

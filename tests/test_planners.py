@@ -1,0 +1,79 @@
+"""Alg. 1 and the baselines: what each planner considers and chooses."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tamp_planner.config import PlannerConfig
+from tamp_planner.episode import Executor
+from tamp_planner.planners import make_planner
+from tamp_planner.tasks import make_scene
+from tamp_planner.world import World
+
+
+def test_tampc_considers_fast_and_slow_and_uampc_only_slow(push_low_world: World,
+                                                          cfg: PlannerConfig) -> None:
+    x0 = push_low_world.get_state()
+    tampc = make_planner("tampc", push_low_world, cfg, 0.075, np.random.default_rng(0))
+    d = tampc.decide(x0)
+    assert d.candidates.lengths.tolist() == [1, 4, 6, 8, 10]
+    assert d.samples.shape[:2] == (5, cfg.q_samples)
+    assert d.chosen == int(np.argmin(d.values))
+    tampc.close()
+    uampc = make_planner("uampc", World(push_low_world.scene), cfg, 0.075,
+                         np.random.default_rng(0))
+    d2 = uampc.decide(x0)
+    assert d2.candidates.lengths.tolist() == [10] * 5
+    assert d2.speed < d.speed
+    uampc.close()
+
+
+def test_tampc_reuses_the_rest_of_the_winner(push_high_world: World, cfg: PlannerConfig) -> None:
+    planner = make_planner("tampc", push_high_world, cfg, 0.075, np.random.default_rng(1))
+    x0 = push_high_world.get_state()
+    first = planner.decide(x0)
+    n = int(first.candidates.lengths[first.chosen])
+    rest = first.candidates.controls[first.chosen, 1:n]
+    second = planner.decide(x0)
+    if n > 1:
+        assert second.candidates.lengths[0] == n - 1
+    else:
+        assert second.candidates.lengths.tolist() == [1, 4, 6, 8, 10]
+    assert rest.shape[0] == n - 1
+    planner.close()
+
+
+def test_mpc_is_quasi_static_and_warm_started(push_low_world: World, cfg: PlannerConfig) -> None:
+    planner = make_planner("mpc", push_low_world, cfg, 0.075, np.random.default_rng(0))
+    x0 = push_low_world.get_state()
+    d = planner.decide(x0)
+    assert d.candidates.lengths.tolist() == [cfg.mpc_horizon]
+    assert d.samples.shape[1] == 0  # no evaluation under uncertainty
+    assert d.speed < 3 * cfg.mpc_speed
+    d2 = planner.decide(x0)  # warm start: previous rest plus a repeat of its last action
+    assert d2.candidates.lengths.tolist() == [cfg.mpc_horizon]
+    planner.close()
+
+
+def test_at_b0_the_planning_world_predicts_the_execution_world(cfg: PlannerConfig) -> None:
+    scene = make_scene("push-high", 4)
+    world = World(scene)
+    planner = make_planner("tampc", world, cfg, 0.0, np.random.default_rng(0))
+    x0 = world.get_state()
+    d = planner.decide(x0)
+    executor = Executor(scene, cfg, 0.0, np.random.default_rng(99))
+    bounds, _ = executor.rollouts.sequences(x0, d.action[None, None], np.ones(1, int),
+                                            cfg.steps_per_action, 0)
+    predicted = d.candidates.boundaries[d.chosen, 1]
+    np.testing.assert_allclose(world.object_poses(bounds[0, 1]), world.object_poses(predicted),
+                               atol=1e-6)
+    # and the b = 0 evaluation samples are all the same next state
+    assert np.ptp(d.samples[d.chosen], axis=0).max() < 1e-9
+    planner.close()
+    executor.close()
+
+
+def test_unknown_planner_is_rejected(push_low_world: World, cfg: PlannerConfig) -> None:
+    with pytest.raises(ValueError, match="unknown planner"):
+        make_planner("rrt", push_low_world, cfg, 0.0, np.random.default_rng(0))
