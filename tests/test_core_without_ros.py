@@ -19,8 +19,8 @@ try:
     sys.exit('the blocker let rclpy through')
 except ImportError:
     pass
-import importlib, pkgutil, tamp_planner
-for m in pkgutil.iter_modules(tamp_planner.__path__):
+import importlib, os, pkgutil, tamp_planner
+for m in pkgutil.iter_modules([os.path.dirname(tamp_planner.__file__)]):
     if not m.name.endswith('_node'):
         importlib.import_module('tamp_planner.' + m.name)
 from tamp_planner.cli import main
@@ -28,8 +28,8 @@ sys.exit(main(['scene', '--task', 'push-high', '--seed', '1']))
 """
 
 
-def test_core_imports_and_runs_with_rclpy_blocked() -> None:
+def test_core_imports_and_runs_with_rclpy_blocked(tmp_path) -> None:
     out = subprocess.run([sys.executable, "-c", BLOCKER], capture_output=True, text=True,
-                         timeout=120)
+                         timeout=120, cwd=tmp_path)
     assert out.returncode == 0, out.stderr
     assert "task: push" in out.stdout
