@@ -2,6 +2,8 @@
 
     tamp scene --task push-high --seed 3            # print a generated scene as YAML
     tamp episode --task push-low --planner tampc --uncertainty medium --seed 1 [--json]
+    tamp sweep --tasks push-low,push-high --planners tampc,uampc,mpc --levels medium \
+               --scenes 10 --out runs/study    # resumable; prints a Markdown summary
 
 Exit status of `episode`: 0 success, 1 failure, 2 bad flag or scene file.
 """
@@ -11,7 +13,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from pathlib import Path
 
 from .config import TIME_LIMIT_S, UNCERTAINTY_LEVELS, PlannerConfig, parse_uncertainty
 from .episode import EpisodeResult, run_episode
@@ -52,7 +55,62 @@ def _parser() -> argparse.ArgumentParser:
                     help="fail with 'timeout' after S s of planning plus execution (default 180)")
     ep.add_argument("--json", action="store_true", help="print one JSON object on one line")
     ep.add_argument("--progress", action="store_true", help="print each action as it runs")
+    sw = sub.add_parser("sweep", help="run a grid of seeded episodes (resumable)")
+    sw.add_argument("--tasks", default="push-low,push-high", type=_names(GENERATORS))
+    sw.add_argument("--planners", default=",".join(PLANNERS), type=_names(PLANNERS))
+    sw.add_argument("--levels", default="none,low,medium,high", type=_levels)
+    sw.add_argument("--scenes", type=int, default=20, help="seeds 0..N-1 per cell")
+    sw.add_argument("--first-seed", type=int, default=0)
+    sw.add_argument("--out", required=True, metavar="DIR")
+    sw.add_argument("--workers", type=int, default=1,
+                    help="episodes at once (each gets cores/N threads; default 1)")
     return p
+
+
+def _names(known) -> Callable[[str], list[str]]:
+    def parse(text: str) -> list[str]:
+        names = [n.strip() for n in text.split(",") if n.strip()]
+        bad = [n for n in names if n not in known]
+        if bad or not names:
+            raise argparse.ArgumentTypeError(
+                f"unknown name {bad[0] if bad else text!r}; known: {', '.join(sorted(known))}")
+        return names
+    return parse
+
+
+def _levels(text: str) -> list[str]:
+    levels = [n.strip() for n in text.split(",") if n.strip()]
+    for level in levels:
+        _uncertainty(level)
+    if not levels:
+        raise argparse.ArgumentTypeError("no uncertainty level given")
+    return levels
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from . import study
+
+    if args.scenes < 1 or args.workers < 1:
+        print("tamp: error: --scenes and --workers must be >= 1", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    jobs = study.grid(args.tasks, args.planners, args.levels, args.scenes, args.first_seed)
+    done = len(jobs) - len({j.key for j in jobs} - {study._key(r) for r in
+                                                     study.load_results(out / "results.jsonl")})
+    bar = tqdm(total=len(jobs), initial=done, unit="episode", dynamic_ncols=True)
+    for record in study.run_jobs(jobs, out, args.workers):
+        bar.set_postfix_str(f"{record['task']} {record['planner']} {record['level']} "
+                            f"seed {record['scene_seed']}", refresh=False)
+        bar.update()
+    bar.close()
+    keys = {j.key for j in jobs}
+    records = [r for r in study.load_results(out / "results.jsonl") if study._key(r) in keys]
+    rows = study.summarize(records)
+    study.write_summary(rows, out / "summary.csv")
+    print(study.markdown_table(rows))
+    return 0
 
 
 def _summary(r: EpisodeResult) -> str:
@@ -101,6 +159,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command == "scene":
         print(make_scene(args.task, args.seed).to_yaml(), end="")
         return 0
+    if args.command == "sweep":
+        return _sweep(args)
     return _episode(args)
 
 

@@ -49,10 +49,15 @@ class PhysicsConfig:
     timestep: float = 0.005
     #: tau, the period over which the variance b*||u|| of Eq. 11 accrues (s). A physics step h
     #: gets variance b*||u||*h/tau, so the spread does not depend on h. chosen: the paper does
-    #: not give its step; with tau = 0.1 s a single fast push (0.7 m/s) on the high-accuracy
-    #: strip at b = 0.1 ends with a 0.1-0.25 m lateral spread and a push at half that speed
-    #: with 1-5 cm, the regime in which the paper's Fig. 7 separates the planners.
-    noise_period: float = 0.1
+    #: not give its step. Scanned on push-high seeds 0-9 at medium uncertainty with TAMPC:
+    #: tau = 0.1 s let single fast pushes cross the strip (1 drop in 10), 0.025 s dropped 4 in
+    #: 10 even with slow pushes, 0.05 s gave 10 of 10 with slow pushes on the strip while
+    #: push-low still took one fast push.
+    noise_period: float = 0.05
+    #: r in ||u|| = ||(vx, vy, r*yaw_rate, finger_rate)||: the yaw rate enters the noise as the
+    #: speed of the fingertips (m). chosen: the paper's ||u|| mixes m/s and rad/s; counting
+    #: 1 rad/s like 1 m/s let a slow push with a turning gripper shake the object off.
+    noise_yaw_radius: float = 0.075
     #: Constraint solver iterations. chosen: contacts here are few and simple.
     solver_iterations: int = 30
     #: Gain of the gripper's velocity actuators (N*s/m, N*m*s/rad). chosen: tracks the

@@ -6,6 +6,8 @@ added to the planar velocities of the robot (x, y, yaw, fingers) and of every ob
 
 Two readings are made explicit here:
 
+* ||u|| weighs the yaw rate by `PhysicsConfig.noise_yaw_radius` (the fingertips' speed),
+  so that all four inputs are speeds in m/s.
 * Variance rate. We read beta as the variance accrued per noise period tau
   (`PhysicsConfig.noise_period`), so one step of length h gets variance b*||u||*h/tau.
   The spread after a push is then independent of the physics timestep, and the variance
@@ -48,13 +50,19 @@ def noise_force_scale(world: World) -> np.ndarray:
     return scale
 
 
+def command_speed(ctrl: np.ndarray, yaw_radius: float = 0.075) -> np.ndarray:
+    """||u|| (m/s) of commands (..., NU), the yaw rate counted at radius yaw_radius (m)."""
+    weights = np.array([1.0, 1.0, yaw_radius, 1.0])
+    return np.linalg.norm(ctrl * weights, axis=-1, keepdims=True)
+
+
 def velocity_noise_force(scale: np.ndarray, ctrl: np.ndarray, b: float,
-                         rng: np.random.Generator) -> np.ndarray:
+                         rng: np.random.Generator, yaw_radius: float = 0.075) -> np.ndarray:
     """Generalized forces (..., nv) equivalent to velocity noise N(0, b*||u||*h/tau) per step.
 
     scale: (nv,) from `noise_force_scale`; ctrl: (..., NU) per-step commands.
     """
-    speed = np.linalg.norm(ctrl, axis=-1, keepdims=True)
+    speed = command_speed(ctrl, yaw_radius)
     std = np.sqrt(b * speed) * scale
     return std * rng.standard_normal(ctrl.shape[:-1] + scale.shape)
 
@@ -103,7 +111,8 @@ class Rollouts:
         if b > 0.0:
             if rng is None:
                 raise ValueError("a noisy rollout (b > 0) needs an rng")
-            force = velocity_noise_force(self._scale, ctrl, b, rng)
+            force = velocity_noise_force(self._scale, ctrl, b, rng,
+                                         self.world.physics.noise_yaw_radius)
             ctrl = np.ascontiguousarray(np.concatenate([ctrl, force], axis=-1))
             spec = _NOISY_SPEC
         state = np.empty((batch, steps, self.world.index.nstate))
@@ -152,10 +161,11 @@ def step_world(world: World, ctrl: np.ndarray, b: float, rng: np.random.Generato
     m, d = world.model, world.data
     d.ctrl[:] = ctrl
     for _ in range(nsteps):
-        d.qfrc_applied[:] = velocity_noise_force(scale, np.asarray(ctrl), b, rng) if b else 0.0
+        d.qfrc_applied[:] = velocity_noise_force(
+            scale, np.asarray(ctrl), b, rng, world.physics.noise_yaw_radius) if b else 0.0
         mujoco.mj_step(m, d)
     d.qfrc_applied[:] = 0.0
 
 
-__all__ = ["Rollouts", "noise_dofs", "noise_force_scale", "per_step", "step_world",
+__all__ = ["Rollouts", "command_speed", "noise_dofs", "noise_force_scale", "per_step", "step_world",
            "velocity_noise_force", "STATE_SPEC"]

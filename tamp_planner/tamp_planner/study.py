@@ -1,0 +1,163 @@
+"""Experiment harness: a grid of seeded episodes, resumable results, summary statistics.
+
+`tamp sweep` writes DIR/results.jsonl (one episode per line, appended as each finishes,
+so a killed sweep loses only the episodes in flight) and DIR/summary.csv, and prints the
+summary as a Markdown table. Running the same command again skips finished episodes.
+
+Planning time is wall-clock time, so it depends on the cores each episode gets: by default
+one episode runs at a time on every core; `--workers N` runs N at once, each on
+cores/N threads, which is faster overall but inflates each episode's planning time.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import math
+import os
+from collections.abc import Iterable, Iterator
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .config import PlannerConfig, parse_uncertainty
+from .episode import run_episode
+from .tasks import make_scene
+
+
+@dataclass(frozen=True)
+class Job:
+    """One episode of a sweep: deterministic in (task, seed, level, planner)."""
+
+    task: str
+    planner: str
+    level: str
+    seed: int
+
+    @property
+    def key(self) -> tuple[str, str, str, int]:
+        """Identity of the episode in results.jsonl."""
+        return (self.task, self.planner, self.level, self.seed)
+
+
+def config_hash(cfg: PlannerConfig) -> str:
+    """Short stable hash of every planner setting (12 hex digits)."""
+    text = json.dumps(asdict(cfg), sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def grid(tasks: Iterable[str], planners: Iterable[str], levels: Iterable[str],
+         scenes: int, first_seed: int = 0) -> list[Job]:
+    """Every (task, level, planner, seed) combination, seeds first_seed.. first_seed+scenes-1."""
+    return [Job(t, p, lv, s) for t in tasks for lv in levels for p in planners
+            for s in range(first_seed, first_seed + scenes)]
+
+
+def run_job(job: Job, nthread: int | None = None) -> dict:
+    """Run one episode; the record holds every `tamp episode --json` field plus the level,
+    the scene seed and the configuration hash."""
+    cfg = PlannerConfig(nthread=nthread)
+    result = run_episode(make_scene(job.task, job.seed), job.planner,
+                         parse_uncertainty(job.level), job.seed, cfg)
+    record = result.to_dict()
+    record.update(level=job.level, scene_seed=job.seed, config_hash=config_hash(cfg))
+    return record
+
+
+def load_results(path: Path) -> list[dict]:
+    """Records of a results.jsonl; a torn last line (killed mid-write) is ignored."""
+    if not path.exists():
+        return []
+    records = []
+    for line in path.read_text().splitlines():
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue
+    return records
+
+
+def _key(record: dict) -> tuple[str, str, str, int]:
+    return (record["task"], record["planner"], record["level"], int(record["scene_seed"]))
+
+
+def _run_job_args(args: tuple[Job, int | None]) -> dict:
+    return run_job(*args)
+
+
+def run_jobs(jobs: list[Job], out: Path, workers: int = 1) -> Iterator[dict]:
+    """Run the jobs not yet in out/results.jsonl, appending each record as it finishes."""
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "results.jsonl"
+    done = {_key(r) for r in load_results(path)}
+    todo = [j for j in jobs if j.key not in done]
+    nthread = max(1, (os.cpu_count() or 1) // max(1, workers))
+    with path.open("a") as sink:
+        if workers <= 1:
+            results: Iterable[dict] = (run_job(j, nthread) for j in todo)
+            pool = None
+        else:
+            pool = ProcessPoolExecutor(max_workers=workers)
+            results = pool.map(_run_job_args, [(j, nthread) for j in todo])
+        try:
+            for record in results:
+                sink.write(json.dumps(record) + "\n")
+                sink.flush()
+                yield record
+        finally:
+            if pool is not None:
+                pool.shutdown(cancel_futures=True)
+
+
+def _ci95(values: np.ndarray) -> float:
+    """Half-width of the 95% confidence interval of the mean (normal approximation)."""
+    return float(1.96 * values.std(ddof=1) / math.sqrt(len(values))) if len(values) > 1 else 0.0
+
+
+def summarize(records: list[dict]) -> list[dict]:
+    """Per (task, planner, level): episodes, success rate, mean times with 95% CI, actions."""
+    groups: dict[tuple[str, str, str], list[dict]] = {}
+    for r in records:
+        groups.setdefault((r["task"], r["planner"], r["level"]), []).append(r)
+    rows = []
+    for (task, planner, level), rs in sorted(groups.items()):
+        total = np.array([r["total_time_s"] for r in rs])
+        speeds = [s for r in rs for s in r["action_speeds"]]
+        rows.append({
+            "task": task, "planner": planner, "level": level,
+            "uncertainty_b": rs[0]["uncertainty_b"], "episodes": len(rs),
+            "success_rate": float(np.mean([r["success"] for r in rs])),
+            "mean_total_time_s": float(total.mean()), "total_time_ci95_s": _ci95(total),
+            "mean_actions": float(np.mean([r["n_actions"] for r in rs])),
+            "mean_action_speed": float(np.mean(speeds)) if speeds else 0.0,
+            "mean_planning_time_s": float(np.mean([r["planning_time_s"] for r in rs])),
+            "mean_execution_time_s": float(np.mean([r["execution_time_s"] for r in rs])),
+        })
+    return rows
+
+
+def write_summary(rows: list[dict], path: Path) -> None:
+    """summary.csv with one row per (task, planner, level)."""
+    if not rows:
+        return
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def markdown_table(rows: list[dict]) -> str:
+    """The summary as a Markdown table."""
+    head = ("| task | level (b) | planner | episodes | success | mean actions | "
+            "mean speed (m/s) | total time (s, ±95% CI) | planning (s) |")
+    lines = [head, "|" + "---|" * 9]
+    for r in rows:
+        lines.append(
+            f"| {r['task']} | {r['level']} ({r['uncertainty_b']:g}) | {r['planner']} | "
+            f"{r['episodes']} | {100 * r['success_rate']:.0f}% | {r['mean_actions']:.1f} | "
+            f"{r['mean_action_speed']:.2f} | {r['mean_total_time_s']:.1f} ± "
+            f"{r['total_time_ci95_s']:.1f} | {r['mean_planning_time_s']:.1f} |")
+    return "\n".join(lines)
