@@ -2,8 +2,15 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
 import pytest
 
+from rostools import Probe, Starter, ros_env
 from tamp_planner.config import PlannerConfig
 from tamp_planner.tasks import make_scene
 from tamp_planner.world import World
@@ -25,3 +32,44 @@ def push_low_world() -> World:
 def cfg() -> PlannerConfig:
     """The default planner configuration."""
     return PlannerConfig()
+
+
+@pytest.fixture(autouse=True)
+def _ament_prefix(monkeypatch: pytest.MonkeyPatch) -> None:
+    if not os.environ.get("AMENT_PREFIX_PATH"):
+        monkeypatch.setenv("AMENT_PREFIX_PATH", sys.prefix)
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+
+@pytest.fixture
+def procs(tmp_path: Path) -> Iterator[Starter]:
+    """Start processes with stdout+stderr to a file; kill whatever still runs at the end."""
+    started: list[tuple[subprocess.Popen, object]] = []
+
+    def start(cmd: list[str], domain: int, name: str) -> subprocess.Popen:
+        out = open(tmp_path / f"{name}.txt", "wb")  # noqa: SIM115 - closed below
+        proc = subprocess.Popen(cmd, env=ros_env(domain), stdout=out, stderr=subprocess.STDOUT)
+        proc.log_path = tmp_path / f"{name}.txt"  # type: ignore[attr-defined]
+        started.append((proc, out))
+        return proc
+
+    yield start
+    for proc, out in started:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=10)
+        out.close()
+
+
+@pytest.fixture
+def probe_on() -> Iterator[Callable[[int], Probe]]:
+    """Make probes on a domain; each is closed at the end."""
+    probes: list[Probe] = []
+
+    def make(domain: int) -> Probe:
+        probes.append(Probe(domain))
+        return probes[-1]
+
+    yield make
+    for p in probes:
+        p.close()

@@ -21,7 +21,7 @@ except ImportError:
     pass
 import importlib, os, pkgutil, tamp_planner
 for m in pkgutil.iter_modules([os.path.dirname(tamp_planner.__file__)]):
-    if not m.name.endswith('_node'):
+    if not (m.name.endswith('_node') or m.name.startswith('ros_')):
         importlib.import_module('tamp_planner.' + m.name)
 from tamp_planner.cli import main
 sys.exit(main(['scene', '--task', 'push-high', '--seed', '1']))

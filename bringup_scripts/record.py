@@ -1,0 +1,307 @@
+"""Record every topic of a ROS 2 graph to an MCAP file in the ros2 profile (like rosbag2).
+
+Script::
+
+    python bringup_scripts/record.py --out FILE.mcap [--domain ID] [--exclude REGEX]
+
+Library: :class:`Recorder` records through a node you own and spin; :func:`spawn_recorder`
+and :func:`stop_recorder` run this script as a subprocess.
+
+File layout: schema encoding ``ros2msg`` (full concatenated definition), message encoding
+``cdr``, channel metadata ``offered_qos_profiles`` (+ ``topic_type_hash``), log time =
+publish time = receive time (ns since the Unix epoch). Writes are chunked (uncompressed);
+every ``flush_period_s`` (0.5 s) the open chunk is closed, written and the file is fsync'ed, so
+a SIGKILL loses at most the messages received in the last ``flush_period_s``. SIGINT and
+SIGTERM close the file cleanly (summary and footer).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import rclpy
+from mcap.writer import CompressionType, Writer
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+
+if __package__:
+    from .mcap_profile import (
+        DefinitionNotFoundError,
+        message_definition,
+        qos_to_yaml,
+        resolve_message_class,
+        type_hash_string,
+    )
+else:
+    from mcap_profile import (
+        DefinitionNotFoundError,
+        message_definition,
+        qos_to_yaml,
+        resolve_message_class,
+        type_hash_string,
+    )
+
+SUBSCRIPTION_DEPTH = 100
+CHUNK_SIZE = 1024 * 1024  # bytes; a chunk is also closed every flush period
+
+
+@dataclass
+class _Topic:
+    """Book-keeping for one recorded topic."""
+
+    name: str
+    type_name: str
+    msg_class: Any
+    channel_id: int
+    subscription: Any = None
+    qos_key: tuple[int, int] = (0, 0)  # (reliability, durability) of the subscription
+    publisher_count: int = 0
+    count: int = 0
+
+
+def subscription_qos(endpoint_infos: list[Any], depth: int = SUBSCRIPTION_DEPTH) -> QoSProfile:
+    """Return a subscription QoS compatible with every publisher in ``endpoint_infos``.
+
+    Reliable only if all publishers are reliable, transient-local only if all are (the rule of
+    rosbag2's ``adapt_request_to_offers``); keep-last ``depth``.
+    """
+    profiles = [info.qos_profile for info in endpoint_infos]
+    reliable = bool(profiles) and all(
+        p.reliability == ReliabilityPolicy.RELIABLE for p in profiles)
+    latched = bool(profiles) and all(
+        p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in profiles)
+    return QoSProfile(
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )
+
+
+class Recorder:
+    """Records every topic visible to ``node`` into the MCAP file ``path``.
+
+    The caller spins ``node``; the recorder adds two timers to it: a graph poll every
+    ``poll_period_s`` (new topics are subscribed as they appear, once they have a publisher)
+    and a flush every ``flush_period_s``. Call :meth:`close` to finish the file.
+
+    :param node: node used for graph queries, subscriptions and timers.
+    :param path: output file (parent directories are created).
+    :param exclude: regex; topics that fully match it are not recorded.
+    :param flush_period_s: max. seconds between chunk flush + fsync (bounds SIGKILL loss).
+    :param poll_period_s: seconds between graph polls.
+    """
+
+    def __init__(self, node: Node, path: str | os.PathLike[str], exclude: str | None = None,
+                 flush_period_s: float = 0.5, poll_period_s: float = 0.2) -> None:
+        self._node = node
+        self.path = Path(path)
+        self._exclude = re.compile(exclude) if exclude else None
+        self._flush_period_s = flush_period_s
+        self._lock = threading.Lock()
+        self._topics: dict[str, _Topic] = {}
+        self._schema_ids: dict[str, int] = {}
+        self._skipped: set[str] = set()
+        self._closed = False
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = open(self.path, "wb")  # noqa: SIM115 - closed in close()
+        self._writer = Writer(self._file, chunk_size=CHUNK_SIZE,
+                              compression=CompressionType.NONE)
+        self._writer.start(profile="ros2", library="tamp bringup_scripts/record.py")
+        self._last_flush = time.monotonic()
+        self._timers = [node.create_timer(poll_period_s, self.poll),
+                        node.create_timer(flush_period_s, self.flush)]
+        self.poll()
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Messages written so far, per topic."""
+        return {name: topic.count for name, topic in sorted(self._topics.items())}
+
+    def poll(self) -> None:
+        """Subscribe to topics that appeared since the last poll; adapt QoS to new publishers."""
+        if self._closed:
+            return
+        for name, types in self._node.get_topic_names_and_types():
+            if name in self._skipped or (self._exclude and self._exclude.fullmatch(name)):
+                continue
+            if name in self._topics:
+                self._refresh_subscription(self._topics[name])
+            else:
+                self._add_topic(name, types)
+
+    def _warn(self, text: str) -> None:
+        self._node.get_logger().warning(text)
+
+    def _add_topic(self, name: str, types: list[str]) -> None:
+        """Create the channel (and schema) for ``name`` and subscribe, or skip it with a warning."""
+        infos = self._node.get_publishers_info_by_topic(name)
+        if not infos:
+            return  # nothing to record until someone publishes
+        type_name = types[0]
+        if len(types) > 1:
+            self._warn(f"{name} has several types {types}; recording {type_name}")
+        try:
+            msg_class = resolve_message_class(type_name)
+            definition = message_definition(type_name)
+        except (ImportError, DefinitionNotFoundError, OSError) as err:
+            self._warn(f"skipping {name}: cannot resolve type {type_name}: {err}")
+            self._skipped.add(name)
+            return
+        infos = [i for i in infos if i.topic_type == type_name] or infos
+        metadata = {"offered_qos_profiles": qos_to_yaml(infos),
+                    "topic_type_hash": type_hash_string(infos[0].topic_type_hash)}
+        with self._lock:
+            schema_id = self._schema_ids.get(type_name)
+            if schema_id is None:
+                schema_id = self._writer.register_schema(type_name, "ros2msg", definition.encode())
+                self._schema_ids[type_name] = schema_id
+            channel_id = self._writer.register_channel(name, "cdr", schema_id, metadata)
+        topic = _Topic(name, type_name, msg_class, channel_id,
+                       publisher_count=self._node.count_publishers(name))
+        self._topics[name] = topic
+        self._subscribe(topic, infos)
+
+    def _refresh_subscription(self, topic: _Topic) -> None:
+        """Re-subscribe if publishers changed so that the current QoS no longer fits them all."""
+        count = self._node.count_publishers(topic.name)
+        if count == topic.publisher_count:
+            return
+        topic.publisher_count = count
+        infos = [i for i in self._node.get_publishers_info_by_topic(topic.name)
+                 if i.topic_type == topic.type_name]
+        if infos:
+            self._subscribe(topic, infos)
+
+    def _subscribe(self, topic: _Topic, infos: list[Any]) -> None:
+        """(Re)create the raw subscription of ``topic`` with a QoS matching ``infos``."""
+        qos = subscription_qos(infos)
+        key = (int(qos.reliability), int(qos.durability))
+        if topic.subscription is not None and key == topic.qos_key:
+            return
+        if topic.subscription is not None:
+            self._node.destroy_subscription(topic.subscription)
+        topic.qos_key = key
+        topic.subscription = self._node.create_subscription(
+            topic.msg_class, topic.name, lambda data, t=topic: self._on_message(t, data),
+            qos, raw=True)
+
+    def _on_message(self, topic: _Topic, data: bytes) -> None:
+        """Write one received message (serialized CDR) with log/publish time = now (ns)."""
+        now_ns = time.time_ns()
+        with self._lock:
+            if self._closed:
+                return
+            self._writer.add_message(topic.channel_id, log_time=now_ns, data=data,
+                                     publish_time=now_ns, sequence=topic.count)
+            topic.count += 1
+        if time.monotonic() - self._last_flush >= self._flush_period_s:
+            self.flush()
+
+    def flush(self) -> None:
+        """Close the open chunk, write it out and fsync the file."""
+        with self._lock:
+            if self._closed:
+                return
+            self._writer.flush()
+            os.fsync(self._file.fileno())
+            self._last_flush = time.monotonic()
+
+    def close(self) -> dict[str, int]:
+        """Stop recording, write summary and footer, close the file; return counts per topic."""
+        with self._lock:
+            if self._closed:
+                return self.counts
+            self._closed = True
+        for timer in self._timers:
+            self._node.destroy_timer(timer)
+        for topic in self._topics.values():
+            if topic.subscription is not None:
+                self._node.destroy_subscription(topic.subscription)
+        self._writer.finish()
+        self._file.flush()
+        os.fsync(self._file.fileno())
+        self._file.close()
+        return self.counts
+
+
+def summary_line(path: Path, counts: dict[str, int]) -> str:
+    """One-line summary: total and per-topic message counts."""
+    per_topic = ", ".join(f"{name}={count}" for name, count in counts.items()) or "no topics"
+    return f"recorded {sum(counts.values())} messages to {path}: {per_topic}"
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    """Parse the command line."""
+    parser = argparse.ArgumentParser(description="Record all ROS 2 topics to an MCAP file.")
+    parser.add_argument("--out", required=True, help="output .mcap file")
+    parser.add_argument("--domain", type=int, default=None, help="ROS_DOMAIN_ID to use")
+    parser.add_argument("--exclude", default=None,
+                        help="regex; topics that fully match it are not recorded")
+    return parser.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Record until SIGINT or SIGTERM; return the exit code."""
+    args = parse_args(argv)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    context = Context()
+    rclpy.init(context=context, domain_id=args.domain,
+               signal_handler_options=SignalHandlerOptions.NO)
+    node = Node("mcap_recorder", context=context, enable_rosout=False,
+                start_parameter_services=False)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    recorder = Recorder(node, args.out, exclude=args.exclude)
+    print(f"recording to {recorder.path.resolve()}", flush=True)
+    try:
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.1)
+    finally:
+        counts = recorder.close()
+        print(summary_line(recorder.path, counts), flush=True)
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    return 0
+
+
+def spawn_recorder(out: str | os.PathLike[str], domain_id: int | None = None,
+                   exclude: str | None = None, env: dict[str, str] | None = None,
+                   **popen_kwargs: Any) -> subprocess.Popen:
+    """Start this script as a subprocess (same interpreter); stop it with :func:`stop_recorder`."""
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--out", str(out)]
+    if domain_id is not None:
+        cmd += ["--domain", str(domain_id)]
+    if exclude:
+        cmd += ["--exclude", exclude]
+    return subprocess.Popen(cmd, env=env, **popen_kwargs)
+
+
+def stop_recorder(proc: subprocess.Popen, timeout_s: float = 10.0) -> int:
+    """SIGINT the recorder and wait ``timeout_s`` for it to close the file; SIGKILL after that."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+    try:
+        return proc.wait(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        return proc.wait()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,80 @@
+"""The stack's ROS 2 interface in one place: topic names, QoS, frames, message conversions.
+
+Shared by the planner node, the sim bridge and the UR5 driver so that they stay
+interchangeable (DESIGN.md, "Interfaces"). This module imports rclpy and message
+packages, so the planning core never imports it.
+"""
+
+from __future__ import annotations
+
+import math
+
+from geometry_msgs.msg import PoseStamped, TwistStamped
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+    qos_profile_sensor_data,
+)
+from sensor_msgs.msg import JointState
+
+FRAME = "table"  #: every pose is in the table frame: origin at the top's centre, z up
+TOOL_POSE = "/ur5/tool_pose"
+JOINT_STATES = "/ur5/joint_states"
+CMD_VEL = "/tamp/cmd_vel"
+GRIPPER_CMD = "/tamp/gripper_cmd"
+PLAN = "/tamp/plan"
+STATUS = "/tamp/status"
+CLOCK = "/clock"
+#: JointState names of the planar gripper (m, m, rad, m)
+JOINT_NAMES = ("planar_x", "planar_y", "planar_yaw", "fingers")
+
+SENSOR_QOS: QoSProfile = qos_profile_sensor_data  #: best effort, keep last 5
+COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.VOLATILE)
+RELIABLE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def body_topic(name: str) -> str:
+    """Motion-capture topic of a rigid body: /optitrack/<name>/pose."""
+    return f"/optitrack/{name}/pose"
+
+
+def planar_pose_msg(x: float, y: float, yaw: float, z: float, stamp, frame: str = FRAME
+                    ) -> PoseStamped:
+    """PoseStamped of a planar pose (m, m, rad) at height z (m); stamp: builtin Time."""
+    msg = PoseStamped()
+    msg.header.frame_id = frame
+    msg.header.stamp = stamp
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = float(x), float(y), float(z)
+    msg.pose.orientation.w = math.cos(yaw / 2)
+    msg.pose.orientation.z = math.sin(yaw / 2)
+    return msg
+
+
+def pose_msg_to_planar(msg: PoseStamped) -> tuple[float, float, float]:
+    """(x, y, yaw) of a PoseStamped; yaw about z from the quaternion (NaN stays NaN)."""
+    p, q = msg.pose.position, msg.pose.orientation
+    yaw = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+    return float(p.x), float(p.y), yaw
+
+
+def twist_msg(vx: float, vy: float, wz: float, stamp, frame: str = FRAME) -> TwistStamped:
+    """TwistStamped of a planar velocity command (m/s, m/s, rad/s)."""
+    msg = TwistStamped()
+    msg.header.frame_id = frame
+    msg.header.stamp = stamp
+    msg.twist.linear.x, msg.twist.linear.y, msg.twist.angular.z = float(vx), float(vy), float(wz)
+    return msg
+
+
+def joint_state_msg(values, velocities, stamp) -> JointState:
+    """JointState of the planar gripper: positions and velocities in JOINT_NAMES order."""
+    msg = JointState()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME
+    msg.name = list(JOINT_NAMES)
+    msg.position = [float(v) for v in values]
+    msg.velocity = [float(v) for v in velocities]
+    return msg
