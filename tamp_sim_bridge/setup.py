@@ -16,5 +16,5 @@ setup(
     install_requires=["setuptools"],
     zip_safe=True,
     python_requires=">=3.10",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["tamp-sim-bridge = tamp_sim_bridge.bridge_node:main"]},
 )

@@ -56,8 +56,9 @@ def _add_gripper(spec: mujoco.MjSpec, scene: Scene, physics: PhysicsConfig) -> N
     for side, sign in (("left", -1.0), ("right", 1.0)):
         finger = body.add_body(name=f"finger_{side}", pos=[sign * g.finger[0], fy, 0.0])
         finger.add_joint(name=f"finger_{side}_joint", type=slide, axis=[sign, 0, 0],
-                         range=[0.0, g.max_opening], armature=0.01)
+                         range=[0.0, g.max_opening], armature=0.01, damping=10.0)
         finger.add_geom(name=f"finger_{side}_geom", size=list(g.finger), mass=0.1, **common)
+    # the right finger follows the left through an equality; damping keeps it from ringing
     spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, objtype=mujoco.mjtObj.mjOBJ_JOINT,
                       name1="finger_right_joint", name2="finger_left_joint",
                       data=[0, 1, 0, 0, 0] + [0] * 7)

@@ -1,0 +1,235 @@
+"""ROS 2 node `tamp_sim_bridge`: the stochastic MuJoCo execution world behind the topics
+of OptiTrack and the UR5 (DESIGN.md, "Interfaces"), so that the planner cannot tell it
+from the real cell.
+
+Threads: the executor (main thread) runs the command callbacks, which only clamp and
+latch; a physics thread steps the world one physics step at a time, paced against wall
+time x real_time_factor from a single anchor, and publishes poses on a fixed grid of sim
+time. Object poses can be noisy and late (pose_noise_std, pose_latency_s); robot poses
+are exact. Stamps are wall time at real_time_factor 1, else sim time, and /clock is
+published. Run: `tamp-sim-bridge --ros-args -p scene_file:=scene.yaml [-p name:=value]`;
+see params.py for every parameter.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import threading
+
+import rclpy
+from geometry_msgs.msg import PoseStamped, TwistStamped
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rclpy.time import Time
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+from tamp_planner.ros_io import (
+    CLOCK,
+    CMD_VEL,
+    COMMAND_QOS,
+    FRAME,
+    GRIPPER_CMD,
+    JOINT_STATES,
+    SENSOR_QOS,
+    TOOL_POSE,
+    body_topic,
+    joint_state_msg,
+    planar_pose_msg,
+)
+
+from .params import BridgeParams, ParamError, parse_params
+from .sim import (
+    CommandLatch,
+    DelayLine,
+    ExecutionWorld,
+    Limits,
+    Pacer,
+    Snapshot,
+    Ticker,
+    add_pose_noise,
+    clamp_finger,
+    clamp_twist,
+)
+
+NODE_NAME = "tamp_sim_bridge"
+CLOCK_QOS = QoSProfile(depth=10)  #: reliable; rclpy's /clock subscription is best effort
+_WARN_PERIOD_S = 1.0
+
+
+class SimBridge(Node):
+    """The execution world as a node; raises ParamError before it builds anything."""
+
+    def __init__(self) -> None:
+        super().__init__(NODE_NAME, automatically_declare_parameters_from_overrides=True)
+        self.params: BridgeParams = parse_params(self._given_params())
+        p = self.params
+        self.sim = ExecutionWorld(p.scene, p.uncertainty, p.seed, p.workspace_margin)
+        self.limits = Limits(p.max_linear_speed, p.max_yaw_rate, p.max_finger_speed)
+        self.latch = CommandLatch(p.watchdog_s)
+        self.pacer = Pacer(p.real_time_factor, self.sim.h)
+        self.ticker = Ticker(1.0 / p.pose_rate_hz, self.sim.time)
+        self.delay = DelayLine(p.pose_latency_s)
+        self.clamped = 0  #: commands clamped to the limits
+        self.rejected = 0  #: commands ignored (NaN/inf or wrong frame)
+        self.error: BaseException | None = None  #: what stopped the physics thread, if anything
+        self._wall = Clock(clock_type=ClockType.SYSTEM_TIME)
+        self._make_publishers()
+        self.create_subscription(TwistStamped, CMD_VEL, self._on_cmd_vel, COMMAND_QOS)
+        self.create_subscription(Float64, GRIPPER_CMD, self._on_gripper_cmd, COMMAND_QOS)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._physics, name="physics", daemon=True)
+        self._thread.start()
+        if p.pose_rate_hz * self.sim.h > 1.0:
+            self.get_logger().warning(
+                f"pose_rate_hz {p.pose_rate_hz} exceeds the physics rate; poses are published "
+                f"at most once per physics step ({1.0 / self.sim.h:.0f} Hz of sim time)")
+        self.get_logger().info(
+            f"scene {p.scene.name!r} ({len(p.scene.objects)} objects), b={p.uncertainty}, "
+            f"seed {p.seed}, real_time_factor {p.real_time_factor}, poses at "
+            f"{p.pose_rate_hz} Hz")
+
+    def _given_params(self) -> dict[str, object]:
+        """Every parameter given to this node (command line or params file) by name."""
+        names = self.list_parameters([], 0).names
+        return {name: self.get_parameter(name).value for name in names}
+
+    def _make_publishers(self) -> None:
+        names = self.sim.world.object_names
+        self._pose_pubs = [self.create_publisher(PoseStamped, body_topic(n), SENSOR_QOS)
+                           for n in names]
+        self._tool_pub = self.create_publisher(PoseStamped, TOOL_POSE, SENSOR_QOS)
+        self._joint_pub = self.create_publisher(JointState, JOINT_STATES, SENSOR_QOS)
+        self._clock_pub = (self.create_publisher(ClockMsg, CLOCK, CLOCK_QOS)
+                           if self.params.sim_time else None)
+
+    # --- commands (executor thread) ------------------------------------------------------
+    def _on_cmd_vel(self, msg: TwistStamped) -> None:
+        t = msg.twist
+        twist = (t.linear.x, t.linear.y, t.angular.z)
+        if msg.header.frame_id not in ("", FRAME):
+            self._reject(f"cmd_vel in frame {msg.header.frame_id!r}, expected {FRAME!r}")
+            twist = (0.0, 0.0, 0.0)
+        elif not all(math.isfinite(v) for v in twist):
+            self._reject(f"non-finite cmd_vel {twist}")
+            twist = (0.0, 0.0, 0.0)
+        else:
+            twist, clamped = clamp_twist(*twist, self.limits)
+            self.clamped += clamped
+        self.latch.set_twist(twist)
+
+    def _on_gripper_cmd(self, msg: Float64) -> None:
+        rate = msg.data
+        if not math.isfinite(rate):
+            self._reject(f"non-finite gripper_cmd {rate}")
+            rate = 0.0
+        else:
+            rate, clamped = clamp_finger(rate, self.limits)
+            self.clamped += clamped
+        self.latch.set_finger(rate)
+
+    def _reject(self, what: str) -> None:
+        self.rejected += 1
+        self.get_logger().warning(f"ignored {what} (taken as zero)",
+                                  throttle_duration_sec=_WARN_PERIOD_S)
+
+    # --- physics (its own thread) ----------------------------------------------------------
+    def _physics(self) -> None:
+        """Step in real time x real_time_factor until stopped; publish on the tick grid."""
+        try:
+            self.pacer.start(self.sim.time)
+            while not self._stop.is_set():
+                dropped = self.pacer.dropped_s
+                for _ in range(self.pacer.steps_due(self.sim.time)):
+                    self.sim.step(self.latch.command())
+                    self._publish_due()
+                if self.pacer.dropped_s > dropped:
+                    self.get_logger().warning(
+                        f"physics fell behind real time x {self.params.real_time_factor}: "
+                        f"{self.pacer.dropped_s:.3f} s of sim time dropped so far",
+                        throttle_duration_sec=_WARN_PERIOD_S)
+                self._stop.wait(self.pacer.wait_s(self.sim.time))
+        except Exception as exc:  # noqa: BLE001 - reported, then the node shuts down
+            if self._stop.is_set() or not self.context.ok():
+                return
+            self.error = exc
+            self.get_logger().fatal(f"physics thread stopped: {exc!r}")
+            rclpy.try_shutdown(context=self.context)
+        finally:
+            self.sim.zero()
+
+    def _publish_due(self) -> None:
+        t = self.sim.time
+        if self.ticker.due(t):
+            stamp = self._stamp(t)
+            if self._clock_pub is not None:
+                self._clock_pub.publish(ClockMsg(clock=stamp))
+            snap = self.sim.snapshot()
+            self._publish_robot(snap, stamp)
+            noisy = add_pose_noise(snap, self.params.pose_noise_std, self.sim.pose_rng)
+            self.delay.push(t, (noisy, stamp))
+        for snap, stamp in self.delay.pop_ready(t):
+            self._publish_objects(snap, stamp)
+
+    def _stamp(self, sim_t: float):
+        """Stamp of a capture at sim time sim_t (s): wall time, or sim time off real time."""
+        if self.params.sim_time:
+            return Time(nanoseconds=round(sim_t * 1e9)).to_msg()
+        return self._wall.now().to_msg()
+
+    def _publish_robot(self, snap: Snapshot, stamp) -> None:
+        x, y, yaw, _ = snap.gripper
+        self._tool_pub.publish(planar_pose_msg(x, y, yaw, self.sim.gripper_z, stamp))
+        self._joint_pub.publish(joint_state_msg(snap.gripper, snap.gripper_vel, stamp))
+
+    def _publish_objects(self, snap: Snapshot, stamp) -> None:
+        for pub, (x, y, yaw), z in zip(self._pose_pubs, snap.objects, snap.object_z,
+                                       strict=True):
+            pub.publish(planar_pose_msg(x, y, yaw, z, stamp))
+
+    # --- shutdown --------------------------------------------------------------------------
+    def stop(self) -> None:
+        """Zero the command, stop the physics thread and log the command statistics."""
+        self.latch.stop()
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+        self.sim.zero()
+        rclpy.logging.get_logger(f"{NODE_NAME}.exit").info(
+            f"stopped at sim time {self.sim.time:.2f} s: {self.clamped} commands clamped, "
+            f"{self.rejected} ignored, {self.sim.workspace_stops} steps at the workspace "
+            f"limit, {self.pacer.dropped_s:.3f} s of sim time dropped (late)")
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run the bridge until SIGINT/SIGTERM (exit 0); bad parameters exit 2 with one line
+    on stderr, a failure of the physics thread exits 1."""
+    try:
+        rclpy.init(args=args)
+    except RuntimeError as exc:  # rcl rejects malformed --ros-args
+        print(f"{NODE_NAME}: bad ROS arguments: {exc}", file=sys.stderr)
+        return 2
+    bridge: SimBridge | None = None
+    code = 0
+    try:
+        bridge = SimBridge()
+        rclpy.spin(bridge)
+    except ParamError as exc:
+        print(f"{NODE_NAME}: {exc}", file=sys.stderr)
+        code = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if bridge is not None:
+            bridge.stop()
+            code = 1 if bridge.error is not None else code
+            bridge.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
