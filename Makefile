@@ -1,4 +1,4 @@
-# make demo: create .venv if missing, then run the demo.
+# make demo: create .venv if missing, then run a recorded push over ROS 2 in simulation.
 # make test: create .venv if missing, then run the test suite (and ruff).
 SHELL := /bin/bash
 PYTHON ?= python3
@@ -22,8 +22,7 @@ $(STAMP): ros_ws/requirements.txt $(foreach p,$(PACKAGES),$(p)/setup.py)
 	touch $@
 
 demo: $(STAMP)
-	$(VENV)/bin/tamp episode --task push-high --planner tampc --uncertainty medium --seed 1 ; \
-	$(VENV)/bin/tamp episode --task push-low --planner tampc --uncertainty medium --seed 1
+	$(PY) bringup_scripts/bringup.py --robot sim --task push-high --seed 1 --planner tampc
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -16,5 +16,8 @@ setup(
     install_requires=["setuptools"],
     zip_safe=True,
     python_requires=">=3.10",
-    entry_points={"console_scripts": ["tamp = tamp_planner.cli:main"]},
+    entry_points={"console_scripts": [
+        "tamp = tamp_planner.cli:main",
+        "tamp-planner-node = tamp_planner.planner_node:main",
+    ]},
 )

@@ -1,0 +1,316 @@
+"""Bring up the stack: recorder, execution side (sim bridge or UR5 driver) and planner node.
+
+    python bringup_scripts/bringup.py --robot sim --task push-high --seed 1 [--json]
+
+Each node runs as its own process on a ROS domain id of its own (a lock file per id keeps
+concurrent runs on one machine apart) with discovery kept on localhost. The script
+supervises them: it ends when /tamp/status reports success or failure, and stops early,
+gripper first, if a node dies or on Ctrl-C. Every run is recorded to MCAP (default
+runs/<timestamp>.mcap). Exit status: 0 success, 1 task failed, 2 bad arguments,
+3 a node died or the run was interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import fcntl
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from dataclasses import dataclass, field
+from datetime import datetime
+from pathlib import Path
+from typing import Any, NoReturn
+
+if __package__:
+    from .record import spawn_recorder, stop_recorder
+else:
+    from record import spawn_recorder, stop_recorder
+
+DOMAIN_IDS = range(1, 102)  #: ids a run may take (ROS 2 allows 0-101 on Linux)
+PLANNERS = ("tampc", "uampc", "mpc")
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:  # noqa: D102
+        self.exit(2, f"bringup: error: {message}\n")
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    """The command line."""
+    p = _Parser(description="Run one pushing episode over ROS 2, recorded to MCAP.")
+    p.add_argument("--robot", choices=("sim", "ur5"), default="sim")
+    p.add_argument("--task", default="push-high", help="scene generator (default push-high)")
+    p.add_argument("--seed", type=int, default=0, help="scene seed, and the nodes' seeds")
+    p.add_argument("--scene", metavar="FILE", help="YAML scene instead of the generated one")
+    p.add_argument("--planner", choices=PLANNERS, default="tampc")
+    p.add_argument("--uncertainty", default="medium",
+                   help="noise level of the planner's evaluation and of the simulation")
+    p.add_argument("--record", metavar="PATH", help="MCAP file (default runs/<timestamp>.mcap)")
+    p.add_argument("--domain", type=int, help="ROS domain id (default: a free one)")
+    p.add_argument("--real-time-factor", type=float, default=1.0,
+                   help="sim only: run physics this many times faster (publishes /clock)")
+    p.add_argument("--timeout", type=float, default=240.0,
+                   help="wall-clock seconds before the run is abandoned (default 240)")
+    p.add_argument("--robot-ip", help="ur5: the robot controller's address")
+    p.add_argument("--mocap-server", help="ur5: the Motive/NatNet server's address")
+    p.add_argument("--calibration", help="ur5: calibration YAML")
+    p.add_argument("--json", action="store_true", help="print a JSON summary as the last line")
+    args = p.parse_args(argv)
+    if args.domain is not None and args.domain not in DOMAIN_IDS:
+        p.error(f"--domain must be in {DOMAIN_IDS.start}..{DOMAIN_IDS.stop - 1}")
+    if args.robot == "ur5" and not (args.robot_ip and args.mocap_server):
+        p.error("--robot ur5 needs --robot-ip and --mocap-server")
+    if not args.real_time_factor > 0:
+        p.error("--real-time-factor must be > 0")
+    return args
+
+
+class DomainLock:
+    """Holds an exclusive lock file for a ROS domain id for the life of a run."""
+
+    def __init__(self, wanted: int | None) -> None:
+        self._file = None
+        for domain in [wanted] if wanted is not None else DOMAIN_IDS:
+            f = open(Path(tempfile.gettempdir()) / f"tamp-ros-domain-{domain}.lock", "w")  # noqa: SIM115
+            try:
+                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                f.close()
+                continue
+            self._file, self.domain = f, domain
+            return
+        raise RuntimeError(f"ROS domain {wanted} is in use by another run" if wanted is not None
+                           else "no free ROS domain id")
+
+    def release(self) -> None:
+        """Let another run take the domain."""
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+
+def node_env(domain: int) -> dict[str, str]:
+    """Environment of every child: our domain, localhost discovery, message definitions."""
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(domain)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+    env["PYTHONUNBUFFERED"] = "1"
+    return env
+
+
+def _executable(name: str) -> str:
+    """A console script of this environment (next to the interpreter), or on PATH."""
+    local = Path(sys.executable).with_name(name)
+    found = str(local) if local.exists() else shutil.which(name)
+    if found is None:
+        raise FileNotFoundError(f"{name} is not installed (run `make env`)")
+    return found
+
+
+def node_commands(args: argparse.Namespace, scene_file: Path) -> dict[str, list[str]]:
+    """name -> command line of the execution node and the planner node."""
+    sim_time = args.robot == "sim" and args.real_time_factor != 1.0
+    planner = [_executable("tamp-planner-node"), "--ros-args",
+               "-p", f"scene_file:={scene_file}", "-p", f"planner:={args.planner}",
+               "-p", f"uncertainty:={args.uncertainty}", "-p", f"seed:={args.seed}",
+               "-p", f"task:={args.task}", "-p", f"use_sim_time:={str(sim_time).lower()}"]
+    if args.robot == "sim":
+        execution = [_executable("tamp-sim-bridge"), "--ros-args",
+                     "-p", f"scene_file:={scene_file}", "-p", f"seed:={args.seed + 1}",
+                     "-p", f"uncertainty:={args.uncertainty}",
+                     "-p", f"real_time_factor:={args.real_time_factor}"]
+        return {"tamp-sim-bridge": execution, "tamp-planner-node": planner}
+    execution = [_executable("tamp-ur5-driver"), "--ros-args",
+                 "-p", f"robot_ip:={args.robot_ip}", "-p", f"mocap_server:={args.mocap_server}",
+                 "-p", f"scene_file:={scene_file}"]
+    if args.calibration:
+        execution += ["-p", f"calibration_file:={args.calibration}"]
+    return {"tamp-ur5-driver": execution, "tamp-planner-node": planner}
+
+
+@dataclass
+class Watch:
+    """What the bringup node has seen on /tamp/status."""
+
+    state: str = "waiting"
+    values: dict[str, str] = field(default_factory=dict)
+    decision_times: dict[int, float] = field(default_factory=dict)
+    lock: threading.Lock = field(default_factory=threading.Lock)
+
+
+class Supervisor:
+    """A small rclpy node: watches /tamp/status and can stop the gripper itself."""
+
+    def __init__(self, domain: int) -> None:
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+        from rclpy.signals import SignalHandlerOptions
+
+        from tamp_planner import ros_io
+        from tamp_planner.ros_markers import status_from_msg
+
+        self._rclpy, self._ros_io, self.watch = rclpy, ros_io, Watch()
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain,
+                   signal_handler_options=SignalHandlerOptions.NO)
+        self.node = Node("tamp_bringup", context=self.context, enable_rosout=False)
+        self.cmd_pub = self.node.create_publisher(ros_io.TwistStamped, ros_io.CMD_VEL,
+                                                  ros_io.COMMAND_QOS)
+
+        def on_status(msg: Any) -> None:
+            values = status_from_msg(msg)
+            with self.watch.lock:
+                self.watch.state = values.get("state", self.watch.state)
+                self.watch.values = values
+                if "n_actions" in values and "decision_time_s" in values:
+                    self.watch.decision_times[int(values["n_actions"])] = float(
+                        values["decision_time_s"])
+
+        self.node.create_subscription(DiagnosticArray, ros_io.STATUS, on_status,
+                                      ros_io.RELIABLE_QOS)
+        self._executor = SingleThreadedExecutor(context=self.context)
+        self._executor.add_node(self.node)
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        try:
+            self._executor.spin()
+        except Exception:  # context shut down
+            pass
+
+    def stop_gripper(self, seconds: float = 0.3) -> None:
+        """Stream zero velocity for a moment (the execution node also stops on silence)."""
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            stamp = self.node.get_clock().now().to_msg()
+            self.cmd_pub.publish(self._ros_io.twist_msg(0.0, 0.0, 0.0, stamp))
+            time.sleep(0.02)
+
+    def close(self) -> None:
+        """Shut the node down."""
+        self._executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+        self._rclpy.try_shutdown(context=self.context)
+
+
+def _scene_file(args: argparse.Namespace, mcap: Path) -> Path:
+    """Validate --scene, or write the generated scene next to the MCAP file."""
+    from tamp_planner.scene import load_scene
+    from tamp_planner.tasks import make_scene
+
+    if args.scene:
+        load_scene(args.scene)  # raises SceneError / OSError with the reason
+        return Path(args.scene).resolve()
+    path = mcap.with_suffix(".scene.yaml")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(make_scene(args.task, args.seed).to_yaml())
+    return path.resolve()
+
+
+def _stop(proc: subprocess.Popen, timeout_s: float = 5.0) -> None:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def supervise(procs: dict[str, subprocess.Popen], sup: Supervisor, timeout_s: float,
+              interrupted: threading.Event) -> tuple[str, str | None]:
+    """Wait for the end of the episode: ('success'|'failed', reason) or ('aborted', why)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        with sup.watch.lock:
+            state, values = sup.watch.state, dict(sup.watch.values)
+        if state in ("success", "failed"):
+            return state, values.get("reason") or None
+        for name, proc in procs.items():
+            if proc.poll() is not None:
+                return "aborted", f"{name} died (exit status {proc.returncode})"
+        if interrupted.is_set():
+            return "aborted", "interrupted"
+        if time.monotonic() > deadline:
+            return "aborted", f"no result within {timeout_s:.0f} s"
+        time.sleep(0.05)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Start, supervise and stop one run; print the summary; return the exit status."""
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S-%f")
+    mcap = Path(args.record) if args.record else Path("runs") / f"{stamp}.mcap"
+    try:
+        scene_file = _scene_file(args, mcap)
+        lock = DomainLock(args.domain)
+        commands = node_commands(args, scene_file)
+    except (OSError, ValueError, RuntimeError) as exc:
+        print(f"bringup: error: {exc}", file=sys.stderr)
+        return 2
+    env = node_env(lock.domain)
+    interrupted = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: interrupted.set())
+    started = time.monotonic()
+    recorder = spawn_recorder(mcap, lock.domain, env=env, stdout=subprocess.DEVNULL)
+    procs: dict[str, subprocess.Popen] = {}
+    sup = Supervisor(lock.domain)
+    try:
+        for name, cmd in commands.items():
+            procs[name] = subprocess.Popen(cmd, env=env)
+        outcome, reason = supervise(procs, sup, args.timeout, interrupted)
+    finally:
+        sup.stop_gripper()
+        for name in reversed(list(procs)):
+            _stop(procs[name])
+        sup.close()
+        stop_recorder(recorder)
+        lock.release()
+    return report(args, outcome, reason, sup.watch, mcap, time.monotonic() - started)
+
+
+def report(args: argparse.Namespace, outcome: str, reason: str | None, watch: Watch,
+           mcap: Path, wall_s: float) -> int:
+    """Print the run's summary (and JSON last line); return the exit status."""
+    values = watch.values
+    decisions = [watch.decision_times[k] for k in sorted(watch.decision_times)]
+    summary = {
+        "success": outcome == "success", "failure": None if outcome == "success" else reason,
+        "n_actions": int(values.get("n_actions", 0)),
+        "total_time_s": float(values.get("elapsed_s", 0.0)),
+        "planning_time_s": float(values.get("planning_time_s", 0.0)),
+        "decision_times_s": decisions, "task": args.task, "planner": args.planner,
+        "uncertainty": args.uncertainty, "seed": args.seed, "robot": args.robot,
+        "mcap": str(mcap.resolve()), "wall_time_s": round(wall_s, 2),
+    }
+    word = "SUCCESS" if summary["success"] else f"FAILED ({summary['failure']})"
+    print(f"{args.task} seed {args.seed}, {args.planner} on {args.robot}: {word}: "
+          f"{summary['n_actions']} actions, {summary['total_time_s']:.2f} s "
+          f"(planning {summary['planning_time_s']:.2f} s)")
+    print(f"recorded to {summary['mcap']}")
+    if args.json:
+        print(json.dumps(summary))
+    if outcome == "aborted":
+        return 3
+    return 0 if summary["success"] else 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point."""
+    return run(parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,96 @@
+"""What the planner knows of the world from pose streams: health, rest, and a state.
+
+Pure logic, no ROS: the planner node feeds it poses with their receive times (node clock,
+seconds); tests feed it numbers. A body is healthy when its last pose is finite and
+younger than `max_age_s`; the scene is at rest when no body moved more than
+`rest_tolerance_m` (or rotated more than 10x that in radians) within `rest_window_s`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Motion capture older than this is stale (s). From the ROS issue: 0.2 s.
+MAX_AGE_S = 0.2
+#: Rest detection window (s) and tolerance (m); 2 mm in 0.15 s is 1.3 cm/s. chosen.
+REST_WINDOW_S = 0.15
+REST_TOLERANCE_M = 0.002
+
+
+@dataclass(frozen=True)
+class Sample:
+    """One pose of a body: receive time (s), position (m) and yaw (rad)."""
+
+    t: float
+    x: float
+    y: float
+    z: float
+    yaw: float
+
+    def finite(self) -> bool:
+        """No NaN or infinity in the pose."""
+        return all(math.isfinite(v) for v in (self.x, self.y, self.z, self.yaw))
+
+
+class Observer:
+    """Latest poses of named bodies with a short history per body."""
+
+    def __init__(self, bodies: list[str], max_age_s: float = MAX_AGE_S,
+                 rest_window_s: float = REST_WINDOW_S,
+                 rest_tolerance_m: float = REST_TOLERANCE_M) -> None:
+        self.bodies = list(bodies)
+        self.max_age_s, self.rest_window_s = max_age_s, rest_window_s
+        self.rest_tolerance_m = rest_tolerance_m
+        self._history: dict[str, deque[Sample]] = {b: deque(maxlen=512) for b in bodies}
+
+    def update(self, body: str, sample: Sample) -> None:
+        """Record a pose; samples of unknown bodies are ignored."""
+        history = self._history.get(body)
+        if history is None:
+            return
+        if history and sample.t < history[-1].t:
+            history.clear()  # time jumped back (a replay restarted, or sim time reset)
+        history.append(sample)
+
+    def latest(self, body: str) -> Sample | None:
+        """The last pose of a body, or None if none has come."""
+        history = self._history[body]
+        return history[-1] if history else None
+
+    def problem(self, now: float) -> str | None:
+        """Why the observations cannot be trusted now, or None if every body is healthy."""
+        for body in self.bodies:
+            last = self.latest(body)
+            if last is None:
+                return f"no pose of {body} yet"
+            if not last.finite():
+                return f"pose of {body} is not finite"
+            age = now - last.t
+            if age > self.max_age_s:
+                return f"pose of {body} is stale ({age:.2f} s old)"
+        return None
+
+    def at_rest(self, now: float, bodies: list[str] | None = None) -> bool:
+        """True if the bodies barely moved within the last rest window (needs a full window)."""
+        for body in bodies or self.bodies:
+            recent = [s for s in self._history[body] if s.t >= now - self.rest_window_s]
+            history = self._history[body]
+            if not history or history[0].t > now - self.rest_window_s * 0.9 or len(recent) < 2:
+                return False
+            xy = np.array([[s.x, s.y] for s in recent])
+            yaw = np.unwrap([s.yaw for s in recent])
+            if np.ptp(xy, axis=0).max() > self.rest_tolerance_m or \
+                    np.ptp(yaw) > 10 * self.rest_tolerance_m:
+                return False
+        return True
+
+    def planar(self, body: str) -> tuple[float, float, float]:
+        """(x, y, yaw) of a body's latest pose."""
+        s = self.latest(body)
+        if s is None:
+            raise KeyError(f"no pose of {body}")
+        return s.x, s.y, s.yaw

@@ -1,0 +1,228 @@
+"""The ROS 2 stack end to end: bringup, planner node safety, MCAP of a whole episode.
+
+Each test runs its nodes as processes on a ROS domain of its own (60-69), discovery kept
+on localhost; the in-process probe listens and publishes on the same domain.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped, TwistStamped
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from sensor_msgs.msg import JointState
+
+from rostools import START_TIMEOUT_S, Probe, Starter, ros_env
+from tamp_planner import ros_io
+from tamp_planner.ros_markers import status_from_msg
+from tamp_planner.tasks import make_scene
+
+ROOT = Path(__file__).resolve().parents[1]
+BRINGUP = [sys.executable, str(ROOT / "bringup_scripts" / "bringup.py")]
+PLANNER = [sys.executable, "-m", "tamp_planner.planner_node"]
+BRIDGE = [sys.executable, "-m", "tamp_sim_bridge.bridge_node"]
+
+
+def _ros_args(**params: object) -> list[str]:
+    out = ["--ros-args"]
+    for name, value in params.items():
+        out += ["-p", f"{name}:={value}"]
+    return out
+
+
+def _scene_file(tmp_path: Path, task: str = "push-low", seed: int = 3) -> Path:
+    path = tmp_path / f"{task}-{seed}.yaml"
+    path.write_text(make_scene(task, seed).to_yaml())
+    return path
+
+
+def _status(probe: Probe) -> list[tuple[float, dict[str, str]]]:
+    return [(t, status_from_msg(m)) for t, m in probe.messages(ros_io.STATUS)]
+
+
+def _wait(predicate, what: str, timeout_s: float = START_TIMEOUT_S) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        assert time.monotonic() < deadline, f"timed out waiting for {what}"
+        time.sleep(0.02)
+
+
+def test_full_episode_over_ros_succeeds_and_is_recorded(tmp_path: Path) -> None:
+    mcap = tmp_path / "run.mcap"
+    done = subprocess.run(BRINGUP + ["--robot", "sim", "--task", "push-low", "--seed", "3",
+                                     "--record", str(mcap), "--domain", "60", "--json"],
+                          capture_output=True, text=True, timeout=240, env=ros_env(60))
+    assert done.returncode == 0, done.stdout + done.stderr
+    summary = json.loads(done.stdout.strip().splitlines()[-1])
+    assert summary["success"] is True and summary["failure"] is None
+    assert summary["n_actions"] >= 1 and len(summary["decision_times_s"]) == summary["n_actions"]
+    assert summary["mcap"] == str(mcap.resolve())
+    topics: dict[str, int] = {}
+    with mcap.open("rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        assert reader.get_header().profile == "ros2"
+        for schema, channel, _msg, decoded in reader.iter_decoded_messages():
+            assert schema.encoding == "ros2msg" and channel.message_encoding == "cdr"
+            assert "offered_qos_profiles" in channel.metadata
+            topics[channel.topic] = topics.get(channel.topic, 0) + 1
+            if channel.topic == ros_io.STATUS:
+                last_status = status_from_msg(decoded)
+    for topic in (ros_io.body_topic("object"), ros_io.TOOL_POSE, ros_io.CMD_VEL,
+                  ros_io.STATUS, ros_io.PLAN, ros_io.JOINT_STATES):
+        assert topics.get(topic, 0) > 0, (topic, topics)
+    assert last_status["state"] == "success"
+
+
+def test_a_node_that_dies_stops_the_run_and_is_named(tmp_path: Path) -> None:
+    proc = subprocess.Popen(BRINGUP + ["--task", "push-high", "--seed", "1", "--planner", "mpc",
+                                       "--record", str(tmp_path / "r.mcap"), "--domain", "61"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env=ros_env(61))
+    try:
+        probe = Probe(61)
+        probe.listen(DiagnosticArray, ros_io.STATUS, ros_io.RELIABLE_QOS)
+        _wait(lambda: any(s.get("state") == "running" for _, s in _status(probe)),
+              "the episode to start")
+        probe.close()
+        bridge = subprocess.run(["pgrep", "-P", str(proc.pid), "-f", "tamp-sim-bridge"],
+                                capture_output=True, text=True).stdout.split()
+        assert len(bridge) == 1
+        subprocess.run(["kill", "-KILL", bridge[0]], check=True)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 3, out
+    assert "tamp-sim-bridge died" in out
+
+
+def test_planner_killed_mid_action_the_bridge_stops_the_gripper(tmp_path: Path, procs: Starter,
+                                                              probe_on) -> None:
+    scene = _scene_file(tmp_path, "push-low", 3)
+    probe = probe_on(62)
+    probe.listen(JointState, ros_io.JOINT_STATES)
+    procs(BRIDGE + _ros_args(scene_file=scene, uncertainty="none"), 62, "bridge")
+    planner = procs(PLANNER + _ros_args(scene_file=scene, planner="mpc"), 62, "planner")
+
+    def speed(m: JointState) -> float:
+        return math.hypot(m.velocity[0], m.velocity[1])
+
+    _wait(lambda: any(speed(m) > 0.01 for _, m in probe.messages(ros_io.JOINT_STATES)),
+          "the planner's first action", timeout_s=60)
+    planner.kill()
+    t_kill = time.monotonic()
+    _wait(lambda: any(speed(m) < 1e-3 for _, m in probe.messages(ros_io.JOINT_STATES, t_kill)),
+          "the gripper to stop", timeout_s=5)
+    t_stop = next(t for t, m in probe.messages(ros_io.JOINT_STATES, t_kill) if speed(m) < 1e-3)
+    print(f"planner SIGKILL -> gripper stopped in {1000 * (t_stop - t_kill):.0f} ms")
+    assert t_stop - t_kill < 0.2
+
+
+class FakeMocap:
+    """Publishes the scene's start poses as motion capture would, and can go bad."""
+
+    def __init__(self, probe: Probe, scene_path: Path) -> None:
+        from tamp_planner.scene import load_scene
+
+        self.scene = load_scene(scene_path)
+        self.probe, self.mode = probe, "ok"
+        node = probe.node
+        self.obj = node.create_publisher(PoseStamped, ros_io.body_topic("object"),
+                                         ros_io.SENSOR_QOS)
+        self.tool = node.create_publisher(PoseStamped, ros_io.TOOL_POSE, ros_io.SENSOR_QOS)
+        node.create_timer(0.01, self.tick)
+
+    def tick(self) -> None:
+        stamp = self.probe.node.get_clock().now().to_msg()
+        x, y, yaw = self.scene.objects[0].pose
+        if self.mode == "nan":
+            x = float("nan")
+        if self.mode != "silent":
+            self.obj.publish(ros_io.planar_pose_msg(x, y, yaw, 0.04, stamp))
+        gx, gy, gyaw = self.scene.gripper.pose
+        self.tool.publish(ros_io.planar_pose_msg(gx, gy, gyaw, 0.025, stamp))
+
+
+def _zero_since(probe: Probe, t0: float) -> bool:
+    msgs = probe.messages(ros_io.CMD_VEL, t0)
+    return len(msgs) >= 3 and all(m.twist.linear.x == 0.0 and m.twist.linear.y == 0.0
+                                  for _, m in msgs[-3:])
+
+
+@pytest.mark.parametrize(("mode", "reason"), [("nan", "not finite"), ("silent", "stale")])
+def test_bad_motion_capture_gives_zero_command_and_a_reason(tmp_path: Path, procs: Starter,
+                                                            probe_on, mode: str,
+                                                            reason: str) -> None:
+    domain = 63 if mode == "nan" else 64
+    scene = _scene_file(tmp_path, "push-low", 3)
+    probe = probe_on(domain)
+    probe.listen(TwistStamped, ros_io.CMD_VEL, ros_io.COMMAND_QOS)
+    probe.listen(DiagnosticArray, ros_io.STATUS, ros_io.RELIABLE_QOS)
+    mocap = FakeMocap(probe, scene)
+    procs(PLANNER + _ros_args(scene_file=scene, planner="mpc"), domain, "planner")
+    # the fake world never moves, so the planner keeps commanding its first push
+    _wait(lambda: any(abs(m.twist.linear.y) > 0 for _, m in probe.messages(ros_io.CMD_VEL)),
+          "a non-zero command", timeout_s=60)
+    mocap.mode = mode
+    t_bad = time.monotonic()
+    _wait(lambda: _zero_since(probe, t_bad + 0.25), "a zero command stream", timeout_s=5)
+    _wait(lambda: any(reason in s.get("reason", "") for t, s in _status(probe) if t > t_bad),
+          f"a status saying {reason!r}", timeout_s=5)
+    first_zero = next(t for t, m in probe.messages(ros_io.CMD_VEL, t_bad)
+                      if m.twist.linear.x == 0.0 and m.twist.linear.y == 0.0)
+    print(f"{mode} motion capture -> zero command after {1000 * (first_zero - t_bad):.0f} ms")
+    assert first_zero - t_bad < 0.4
+
+
+@pytest.mark.parametrize(("params", "needle"), [
+    ({"warp_drive": "true"}, "warp_drive"),
+    ({"planner": "rrt"}, "planner"),
+    ({"n_max": 0}, "n_max"),
+    ({"dt": "fast"}, "dt"),
+    ({"scene_file": "/nonexistent.yaml"}, "scene_file"),
+])
+def test_planner_node_rejects_bad_parameters(tmp_path: Path, params: dict, needle: str) -> None:
+    args = {"scene_file": _scene_file(tmp_path), **params}
+    done = subprocess.run(PLANNER + _ros_args(**args), capture_output=True, text=True,
+                          timeout=60, env=ros_env(65))
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], done.stderr
+
+
+def test_bringup_rejects_a_bad_scene_file(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("task: push\n")
+    done = subprocess.run(BRINGUP + ["--scene", str(bad), "--record", str(tmp_path / "x.mcap")],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and "table" in done.stderr
+
+
+def test_bringup_stops_cleanly_on_sigint(tmp_path: Path) -> None:
+    mcap = tmp_path / "int.mcap"
+    proc = subprocess.Popen(BRINGUP + ["--task", "push-high", "--seed", "2", "--planner", "mpc",
+                                       "--record", str(mcap), "--domain", "66"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env=ros_env(66))
+    try:
+        probe = Probe(66)
+        probe.listen(DiagnosticArray, ros_io.STATUS, ros_io.RELIABLE_QOS)
+        _wait(lambda: any(s.get("state") == "running" for _, s in _status(probe)), "running")
+        probe.close()
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 3 and "interrupted" in out
+    with mcap.open("rb") as f:  # closed cleanly: the summary is there
+        assert make_reader(f).get_summary() is not None
