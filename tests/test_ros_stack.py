@@ -226,3 +226,29 @@ def test_bringup_stops_cleanly_on_sigint(tmp_path: Path) -> None:
     assert proc.returncode == 3 and "interrupted" in out
     with mcap.open("rb") as f:  # closed cleanly: the summary is there
         assert make_reader(f).get_summary() is not None
+
+
+@pytest.mark.slow
+def test_a_planner_node_decides_against_a_replayed_recording(tmp_path: Path, procs: Starter,
+                                                             probe_on) -> None:
+    """Debugging against a log: replay a recorded run's poses into a fresh planner node."""
+    mcap = tmp_path / "run.mcap"
+    done = subprocess.run(BRINGUP + ["--task", "push-low", "--seed", "3", "--record", str(mcap),
+                                     "--domain", "67", "--json"],
+                          capture_output=True, text=True, timeout=240, env=ros_env(67))
+    assert done.returncode == 0, done.stdout + done.stderr
+    recorded = json.loads(done.stdout.strip().splitlines()[-1])
+    probe = probe_on(68)
+    probe.listen(TwistStamped, ros_io.CMD_VEL, ros_io.COMMAND_QOS)
+    scene = tmp_path / "scene.yaml"
+    scene.write_text(make_scene("push-low", 3).to_yaml())
+    procs(PLANNER + _ros_args(scene_file=scene, seed=3), 68, "planner")
+    topics = [ros_io.body_topic("object"), ros_io.TOOL_POSE, ros_io.JOINT_STATES]
+    replay = subprocess.run([sys.executable, str(ROOT / "bringup_scripts" / "replay.py"),
+                             str(mcap), "--domain", "68", "--topics", *topics,
+                             "--wait-subscribers", "1"],
+                            capture_output=True, text=True, timeout=120, env=ros_env(68))
+    assert replay.returncode == 0, replay.stderr
+    moving = [m for _, m in probe.messages(ros_io.CMD_VEL) if abs(m.twist.linear.y) > 0.01]
+    assert moving, "the planner never commanded a push from the replayed poses"
+    assert recorded["n_actions"] >= 1

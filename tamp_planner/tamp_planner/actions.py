@@ -51,8 +51,8 @@ def push_direction(world: World, state: np.ndarray) -> np.ndarray:
 
 
 def push_path(world: World, state: np.ndarray) -> np.ndarray:
-    """Waypoints (k, 2) of the gripper's push path, from where it is to where the
-    fingertips touch the target sitting on the goal centre (m, table frame)."""
+    """Waypoints (k, 2) of the gripper's push path, from where it is to where it would
+    touch the target sitting on the goal centre (m, table frame)."""
     grip = world.gripper_pose(state)[:2]
     obj = world.object_poses(state)[world.target_index]
     d = push_direction(world, state)
@@ -60,11 +60,14 @@ def push_path(world: World, state: np.ndarray) -> np.ndarray:
     along_ext = object_extent(world, world.target_index, _rotate(d, -obj[2]))
     side_ext = object_extent(world, world.target_index, _rotate(side_dir, -obj[2]))
     standoff = along_ext + world.scene.gripper.reach
-    end = np.array(world.scene.goal.center) - d * standoff
+    goal = np.array(world.scene.goal.center)
     rel = grip - obj[:2]
     along, lateral = float(rel @ d), float(rel @ side_dir)
     if along <= -0.5 * standoff and abs(lateral) <= side_ext:
-        return np.stack([grip, end])  # behind the target: the paper's straight line
+        # behind the target: the paper's straight line, keeping the present offset if the
+        # target sits closer (between the fingers) than the contact standoff
+        return np.stack([grip, goal - d * min(standoff, -along)])
+    end = goal - d * standoff
     clear = side_ext + world.scene.gripper.palm[0] + CLEARANCE
     side = 1.0 if lateral >= 0 else -1.0
     waypoints = [grip]

@@ -4,6 +4,7 @@
     tamp episode --task push-low --planner tampc --uncertainty medium --seed 1 [--json]
     tamp sweep --tasks push-low,push-high --planners tampc,uampc,mpc --levels medium \
                --scenes 10 --out runs/study    # resumable; prints a Markdown summary
+    tamp bench [--json]                            # decision times vs. the physics limit
 
 Exit status of `episode`: 0 success, 1 failure, 2 bad flag or scene file.
 """
@@ -64,7 +65,30 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--out", required=True, metavar="DIR")
     sw.add_argument("--workers", type=int, default=1,
                     help="episodes at once (each gets cores/N threads; default 1)")
+    be = sub.add_parser("bench", help="decision times against the physics limit")
+    be.add_argument("--repeats", type=int, default=7, help="decisions per workload")
+    be.add_argument("--workloads", type=lambda t: [n for n in t.split(",") if n],
+                    help="comma-separated names (default: all)")
+    be.add_argument("--json", action="store_true", help="print one JSON object on one line")
     return p
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from . import bench
+
+    if args.repeats < 1:
+        print("tamp: error: --repeats must be >= 1", file=sys.stderr)
+        return 2
+    known = {w.name for w in bench.WORKLOADS}
+    unknown = [n for n in args.workloads or [] if n not in known]
+    if unknown:
+        print(f"tamp: error: unknown workload {unknown[0]!r}; known: {', '.join(sorted(known))}",
+              file=sys.stderr)
+        return 2
+    result = bench.run_bench(args.repeats, args.workloads,
+                             None if args.json else lambda n: print(f"  {n} ...", file=sys.stderr))
+    print(json.dumps(result) if args.json else bench.table(result))
+    return 0
 
 
 def _names(known) -> Callable[[str], list[str]]:
@@ -161,6 +185,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     if args.command == "sweep":
         return _sweep(args)
+    if args.command == "bench":
+        return _bench(args)
     return _episode(args)
 
 
