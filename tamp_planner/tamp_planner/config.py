@@ -110,8 +110,10 @@ class PlannerConfig:
     n_candidates: int = 5
     #: K, noisy rollouts per optimizer iteration (Alg. 3). paper: "e.g. K=8".
     k_samples: int = 8
-    #: Q, stochastic samples per candidate first action (Alg. 1). chosen.
-    q_samples: int = 10
+    #: Q, stochastic samples per candidate first action (Alg. 1). chosen: with Q = 10 a fast
+    #: push that throws the object off 1 time in 10 often went unseen; on push-high seeds 0-9
+    #: TAMPC succeeded 10/10 (medium) and 9/10 (high) with Q = 20, against 8/10 and 8/10.
+    q_samples: int = 20
     #: I_max, optimizer iterations (Alg. 3). chosen: enough to fix the straight line's aim.
     i_max: int = 6
     #: C_thresh: stop optimizing once the avoidable cost (total minus n*k_act) is below this.

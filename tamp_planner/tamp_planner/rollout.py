@@ -89,6 +89,8 @@ class Rollouts:
         self._datas = [mujoco.MjData(world.model) for _ in range(self.nthread)]
         self._scale = noise_force_scale(world)
         self.steps_simulated = 0  #: running count of physics steps, for benchmarks
+        #: when a list, every call's (x0, controls, control_spec) is appended (benchmarks)
+        self.calls: list[tuple[np.ndarray, np.ndarray, int]] | None = None
 
     def close(self) -> None:
         """Stop the thread pool."""
@@ -115,6 +117,8 @@ class Rollouts:
                                          self.world.physics.noise_yaw_radius)
             ctrl = np.ascontiguousarray(np.concatenate([ctrl, force], axis=-1))
             spec = _NOISY_SPEC
+        if self.calls is not None:
+            self.calls.append((x0, ctrl, spec))
         state = np.empty((batch, steps, self.world.index.nstate))
         sensor = np.empty((batch, steps, self.world.model.nsensordata))
         self._pool.rollout(self.world.model, self._datas, x0, ctrl, control_spec=spec,
