@@ -10,7 +10,6 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
@@ -20,7 +19,7 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 from bringup_scripts import mcap_profile, replay  # noqa: E402
-from rostools import ros_env  # noqa: E402
+from rostools import Starter, ros_env  # noqa: E402
 
 RECORD = REPO / "bringup_scripts" / "record.py"
 REPLAY = REPO / "bringup_scripts" / "replay.py"
@@ -28,27 +27,11 @@ PUB_DEMO = Path(__file__).resolve().parent / "helpers" / "pub_demo.py"
 POSE = "/optitrack/box/pose"
 STATUS = "/tamp/status"
 
-Starter = Callable[..., subprocess.Popen]
 
 
-@pytest.fixture
-def procs(tmp_path: Path) -> Iterator[Starter]:
-    """Start Python scripts with output to a file; kill whatever is still running at the end."""
-    started: list[tuple[subprocess.Popen, object]] = []
-
-    def start(script: Path, *args: object, env: dict[str, str], name: str) -> subprocess.Popen:
-        out = open(tmp_path / f"{name}.txt", "wb")  # noqa: SIM115 - closed below
-        proc = subprocess.Popen([sys.executable, str(script), *map(str, args)], env=env,
-                                stdout=out, stderr=subprocess.STDOUT)
-        started.append((proc, out))
-        return proc
-
-    yield start
-    for proc, out in started:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait(timeout=10)
-        out.close()
+def _py(script: Path, *args: object) -> list[str]:
+    """Command line running a script with this interpreter."""
+    return [sys.executable, str(script), *map(str, args)]
 
 
 def wait_for_text(path: Path, text: str, timeout_s: float) -> None:
@@ -73,12 +56,11 @@ def read_pub_log(path: Path) -> list[tuple[str, int, int]]:
 def start_recording(procs: Starter, tmp_path: Path, domain: int, duration_s: float) -> tuple[
         subprocess.Popen, subprocess.Popen, Path]:
     """Start the recorder and then pub_demo (which waits for the recorder's subscriptions)."""
-    env = ros_env(domain)
     out = tmp_path / "run.mcap"
-    recorder = procs(RECORD, "--out", out, "--domain", domain, env=env, name="recorder")
+    recorder = procs(_py(RECORD, "--out", out, "--domain", domain), domain, "recorder")
     wait_for_text(tmp_path / "recorder.txt", "recording to", 20)
-    publisher = procs(PUB_DEMO, "--duration", duration_s, "--wait-subscribers", 1,
-                      "--log", tmp_path / "pub.log", env=env, name="pub")
+    publisher = procs(_py(PUB_DEMO, "--duration", duration_s, "--wait-subscribers", 1,
+                          "--log", tmp_path / "pub.log"), domain, "pub")
     return recorder, publisher, out
 
 
@@ -194,8 +176,8 @@ def test_replay_reproduces_the_recording(procs: Starter, tmp_path: Path,
                 QoSProfile(depth=1000, reliability=reliability), raw=True)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
-        player = procs(REPLAY, out, "--topics", POSE, STATUS, "--wait-subscribers", 1,
-                       env=ros_env(domain), name="replay")
+        player = procs(_py(REPLAY, out, "--topics", POSE, STATUS, "--wait-subscribers", 1),
+                       domain, "replay")
         deadline = time.monotonic() + 30
         while time.monotonic() < deadline and (
                 player.poll() is None or len(received[STATUS]) < len(expected[STATUS])):
