@@ -142,7 +142,6 @@ class Watch:
 
     state: str = "waiting"
     values: dict[str, str] = field(default_factory=dict)
-    decision_times: dict[int, float] = field(default_factory=dict)
     lock: threading.Lock = field(default_factory=threading.Lock)
 
 
@@ -173,9 +172,6 @@ class Supervisor:
             with self.watch.lock:
                 self.watch.state = values.get("state", self.watch.state)
                 self.watch.values = values
-                if "n_actions" in values and "decision_time_s" in values:
-                    self.watch.decision_times[int(values["n_actions"])] = float(
-                        values["decision_time_s"])
 
         self.node.create_subscription(DiagnosticArray, ros_io.STATUS, on_status,
                                       ros_io.RELIABLE_QOS)
@@ -285,7 +281,7 @@ def report(args: argparse.Namespace, outcome: str, reason: str | None, watch: Wa
            mcap: Path, wall_s: float) -> int:
     """Print the run's summary (and JSON last line); return the exit status."""
     values = watch.values
-    decisions = [watch.decision_times[k] for k in sorted(watch.decision_times)]
+    decisions = [float(t) for t in values.get("decision_times_s", "").split(",") if t]
     summary = {
         "success": outcome == "success", "failure": None if outcome == "success" else reason,
         "n_actions": int(values.get("n_actions", 0)),

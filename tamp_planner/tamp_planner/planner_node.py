@@ -98,6 +98,12 @@ def _coerce(name: str, value: object, default: object) -> object:
     return value
 
 
+def _decision_summary(decisions: list[float]) -> dict[str, object]:
+    """Status fields of the decisions so far: count, total and each time (s)."""
+    return {"n_actions": len(decisions), "planning_time_s": float(sum(decisions)),
+            "decision_times_s": ",".join(f"{d:.4f}" for d in decisions)}
+
+
 class PlannerNode(Node):
     """Thin ROS shell around a planner, an observer and the episode loop."""
 
@@ -269,9 +275,8 @@ class PlannerNode(Node):
         self._set_command(np.zeros(4))
 
     def _run(self) -> None:
-        """The whole episode (runs once, in its own callback group)."""
-        planning = 0.0
-        n_actions = 0
+        """The whole episode (runs once, in its own thread)."""
+        decisions: list[float] = []  # decision times (s)
         self._wait_ready()
         if self._stop.is_set():
             return
@@ -287,25 +292,26 @@ class PlannerNode(Node):
             if outcome is None and elapsed >= self._settings["time_limit_s"]:
                 outcome = "timeout"
             if outcome is not None:
-                self._finish(outcome, n_actions, elapsed, planning)
+                self._finish(outcome, decisions, elapsed)
                 return
             decision = self.planner.decide(state)
-            planning += decision.decision_time_s
-            n_actions += 1
+            decisions.append(decision.decision_time_s)
             self.plan_pub.publish(plan_markers(self.world, state, decision, self.cfg,
                                                self.get_clock().now().to_msg()))
             self._set_status(chosen_speed=decision.speed,
-                             decision_time_s=decision.decision_time_s, n_actions=n_actions,
-                             planning_time_s=planning, elapsed_s=self._now() - start)
+                             decision_time_s=decision.decision_time_s,
+                             elapsed_s=self._now() - start,
+                             **_decision_summary(decisions))
             self._execute(decision)
             self._sleep(self.cfg.t_rest)
 
-    def _finish(self, outcome: str, n_actions: int, elapsed: float, planning: float) -> None:
+    def _finish(self, outcome: str, decisions: list[float], elapsed: float) -> None:
         self._set_command(np.zeros(4))
         state = "success" if outcome == "success" else "failed"
         self._set_status(state=state, reason="" if state == "success" else outcome,
-                         n_actions=n_actions, elapsed_s=elapsed, planning_time_s=planning)
-        self.get_logger().info(f"episode {state} after {n_actions} actions, {elapsed:.2f} s")
+                         elapsed_s=elapsed, **_decision_summary(decisions))
+        self.get_logger().info(f"episode {state} after {len(decisions)} actions, "
+                               f"{elapsed:.2f} s")
 
     def shutdown(self) -> None:
         """Stop the loop (waiting for a decision in progress) and send a final zero command."""

@@ -9,7 +9,8 @@
   samples     the stochastic next positions of the target, per candidate (spheres)
 /tamp/status (diagnostic_msgs/DiagnosticArray): one status `tamp_planner` whose message is
 the state (waiting, running, success, failed) and whose values carry the reason, chosen
-speed (m/s), decision time (s), actions so far and elapsed time (s).
+speed (m/s), decision time (s), actions so far, planning time (s), every decision time so
+far (comma-separated, s) and elapsed time (s).
 """
 
 from __future__ import annotations
