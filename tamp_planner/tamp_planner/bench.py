@@ -81,18 +81,22 @@ def _decision_runs(w: Workload, cfg: PlannerConfig, repeats: int
     return times, steps, calls, world
 
 
-def bare_rollout_time(world: World, nthread: int, calls: list[Call]) -> float:
-    """Wall time (s) of the same rollout calls through bare `mujoco.rollout`, back to back."""
+def bare_rollout_time(world: World, nthread: int, calls: list[Call], tries: int = 3) -> float:
+    """Wall time (s) of the same rollout calls through bare `mujoco.rollout`, back to back
+    (the best of `tries` replays)."""
     model = world.model
     datas = [mujoco.MjData(model) for _ in range(nthread)]
     outputs = [np.empty(c[1].shape[:2] + (world.index.nstate,)) for c in calls]
     with mujoco.rollout.Rollout(nthread=nthread if nthread > 1 else 0) as pool:
         pool.rollout(model, datas, calls[0][0], calls[0][1], control_spec=calls[0][2],
                      state=outputs[0])  # warm up
-        t0 = time.perf_counter()
-        for (x0, ctrl, spec), out in zip(calls, outputs, strict=True):
-            pool.rollout(model, datas, x0, ctrl, control_spec=spec, state=out)
-        return time.perf_counter() - t0
+        best = float("inf")
+        for _ in range(tries):
+            t0 = time.perf_counter()
+            for (x0, ctrl, spec), out in zip(calls, outputs, strict=True):
+                pool.rollout(model, datas, x0, ctrl, control_spec=spec, state=out)
+            best = min(best, time.perf_counter() - t0)
+        return best
 
 
 def serial_step_rate(world: World, calls: list[Call], rows: int = 4) -> float:
