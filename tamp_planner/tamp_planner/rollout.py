@@ -136,21 +136,52 @@ class Rollouts:
         Returns (boundaries, settled): boundaries (B, n+1, nstate) is x_0..x_n at action
         ends (entries past a row's length repeat its last action end), settled (B, nstate)
         is the state settle_steps after the row's last action.
+
+        Rows are grouped by length (a group holds at least one row per thread), and each
+        group runs only as many steps as its longest row needs, so short sequences do not
+        pay for the long ones.
         """
         controls = np.array(controls, dtype=float)
         lengths = np.asarray(lengths, dtype=int)
-        n = controls.shape[1]
+        batch, n = controls.shape[:2]
+        x0 = np.broadcast_to(x0, (batch, self.world.index.nstate))
+        boundaries = np.empty((batch, n + 1, x0.shape[1]))
+        settled = np.empty((batch, x0.shape[1]))
+        for rows in self._groups(lengths):
+            width = int(lengths[rows].max())
+            bounds, settle = self._padded(x0[rows], controls[rows, :width], lengths[rows],
+                                          steps_per_action, settle_steps, b, rng)
+            boundaries[rows, : width + 1] = bounds
+            boundaries[rows, width + 1:] = bounds[:, -1:]
+            settled[rows] = settle
+        return boundaries, settled
+
+    def _groups(self, lengths: np.ndarray) -> list[np.ndarray]:
+        """Row indices grouped by length, longest first, each group >= nthread rows."""
+        order = np.argsort(-lengths, kind="stable")
+        groups, current = [], []
+        for i, row in enumerate(order):
+            current.append(row)
+            last = i == len(order) - 1
+            if last or (len(current) >= self.nthread and lengths[order[i + 1]] < lengths[row]):
+                groups.append(np.array(current))
+                current = []
+        return groups
+
+    def _padded(self, x0: np.ndarray, controls: np.ndarray, lengths: np.ndarray,
+                steps_per_action: int, settle_steps: int, b: float,
+                rng: np.random.Generator | None) -> tuple[np.ndarray, np.ndarray]:
+        """`sequences` for one group in one batched call, rows padded to the longest."""
+        batch, n = controls.shape[:2]
         controls[np.arange(n)[None, :] >= lengths[:, None]] = 0.0
         states = self.run(x0, per_step(controls, steps_per_action, settle_steps), b, rng)
-        batch = controls.shape[0]
         ends = np.minimum(np.arange(1, n + 1)[None, :], lengths[:, None]) * steps_per_action - 1
-        rows = np.arange(batch)[:, None]
-        x0b = np.broadcast_to(x0, (batch, states.shape[-1]))[:, None, :]
-        boundaries = np.concatenate([x0b, states[rows, ends]], axis=1)
+        rows = np.arange(batch)
+        boundaries = np.concatenate([x0[:, None, :], states[rows[:, None], ends]], axis=1)
         if settle_steps:
-            settled = states[np.arange(batch), lengths * steps_per_action + settle_steps - 1]
+            settled = states[rows, lengths * steps_per_action + settle_steps - 1]
         else:
-            settled = boundaries[np.arange(batch), lengths]
+            settled = boundaries[rows, lengths]
         return boundaries, settled
 
 
