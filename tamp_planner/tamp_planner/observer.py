@@ -9,6 +9,7 @@ younger than `max_age_s`; the scene is at rest when no body moved more than
 from __future__ import annotations
 
 import math
+import threading
 from collections import deque
 from dataclasses import dataclass
 
@@ -37,7 +38,8 @@ class Sample:
 
 
 class Observer:
-    """Latest poses of named bodies with a short history per body."""
+    """Latest poses of named bodies with a short history per body; thread-safe (the node
+    updates it from its executor thread and reads it from the episode loop)."""
 
     def __init__(self, bodies: list[str], max_age_s: float = MAX_AGE_S,
                  rest_window_s: float = REST_WINDOW_S,
@@ -46,20 +48,30 @@ class Observer:
         self.max_age_s, self.rest_window_s = max_age_s, rest_window_s
         self.rest_tolerance_m = rest_tolerance_m
         self._history: dict[str, deque[Sample]] = {b: deque(maxlen=512) for b in bodies}
+        self._lock = threading.Lock()
 
     def update(self, body: str, sample: Sample) -> None:
         """Record a pose; samples of unknown bodies are ignored."""
         history = self._history.get(body)
         if history is None:
             return
-        if history and sample.t < history[-1].t:
-            history.clear()  # time jumped back (a replay restarted, or sim time reset)
-        history.append(sample)
+        with self._lock:
+            if history and sample.t < history[-1].t:
+                history.clear()  # time jumped back (a replay restarted, or sim time reset)
+            history.append(sample)
 
     def latest(self, body: str) -> Sample | None:
         """The last pose of a body, or None if none has come."""
-        history = self._history[body]
-        return history[-1] if history else None
+        with self._lock:
+            history = self._history[body]
+            return history[-1] if history else None
+
+    def _window(self, body: str, start: float) -> tuple[float | None, list[Sample]]:
+        """(time of the oldest kept sample, samples at or after start) of a body."""
+        with self._lock:
+            history = self._history[body]
+            oldest = history[0].t if history else None
+            return oldest, [s for s in history if s.t >= start]
 
     def problem(self, now: float) -> str | None:
         """Why the observations cannot be trusted now, or None if every body is healthy."""
@@ -77,9 +89,8 @@ class Observer:
     def at_rest(self, now: float, bodies: list[str] | None = None) -> bool:
         """True if the bodies barely moved within the last rest window (needs a full window)."""
         for body in bodies or self.bodies:
-            recent = [s for s in self._history[body] if s.t >= now - self.rest_window_s]
-            history = self._history[body]
-            if not history or history[0].t > now - self.rest_window_s * 0.9 or len(recent) < 2:
+            oldest, recent = self._window(body, now - self.rest_window_s)
+            if oldest is None or oldest > now - self.rest_window_s * 0.9 or len(recent) < 2:
                 return False
             xy = np.array([[s.x, s.y] for s in recent])
             yaw = np.unwrap([s.yaw for s in recent])
