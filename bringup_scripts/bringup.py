@@ -65,8 +65,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     args = p.parse_args(argv)
     if args.domain is not None and args.domain not in DOMAIN_IDS:
         p.error(f"--domain must be in {DOMAIN_IDS.start}..{DOMAIN_IDS.stop - 1}")
-    if args.robot == "ur5" and not (args.robot_ip and args.mocap_server):
-        p.error("--robot ur5 needs --robot-ip and --mocap-server")
+    if args.robot == "ur5" and not (args.robot_ip and args.mocap_server and args.calibration):
+        p.error("--robot ur5 needs --robot-ip, --mocap-server and --calibration")
     if not args.real_time_factor > 0:
         p.error("--real-time-factor must be > 0")
     return args

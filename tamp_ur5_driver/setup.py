@@ -12,9 +12,10 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", ["config/calibration.example.yaml"]),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
     python_requires=">=3.10",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["tamp-ur5-driver = tamp_ur5_driver.driver_node:main"]},
 )
