@@ -11,19 +11,9 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
+from tamp_planner.commands import ROS_BUILTIN_PARAMS, ParamError
 from tamp_planner.config import UNCERTAINTY_LEVELS, PlannerConfig, parse_uncertainty
 from tamp_planner.scene import Scene, SceneError, load_scene
-
-#: Parameters that rclpy declares on every node by itself; accepted and ignored here.
-ROS_BUILTIN_PARAMS = frozenset({"use_sim_time", "start_type_description_service"})
-
-
-class ParamError(ValueError):
-    """A bridge parameter is unknown, missing or out of range; `name` says which."""
-
-    def __init__(self, name: str, problem: str) -> None:
-        super().__init__(f"parameter '{name}': {problem}")
-        self.name = name
 
 
 @dataclass(frozen=True)

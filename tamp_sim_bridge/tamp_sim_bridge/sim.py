@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from tamp_planner.commands import clamp_planar
 from tamp_planner.rollout import noise_force_scale, step_world
 from tamp_planner.scene import Scene
 from tamp_planner.world import NU, World
@@ -33,14 +34,8 @@ class Limits:
 
 def clamp_twist(vx: float, vy: float, wz: float, limits: Limits
                 ) -> tuple[tuple[float, float, float], bool]:
-    """Clamp a planar twist: speed scaled down to limits.linear keeping direction, yaw
-    rate clipped. Returns the clamped (vx, vy, wz) and whether anything changed."""
-    speed = math.hypot(vx, vy)
-    clamped = speed > limits.linear or abs(wz) > limits.yaw
-    if speed > limits.linear:
-        vx, vy = vx * limits.linear / speed, vy * limits.linear / speed
-    wz = min(max(wz, -limits.yaw), limits.yaw)
-    return (vx, vy, wz), clamped
+    """Clamp a planar twist to the bridge's limits (see `clamp_planar`)."""
+    return clamp_planar(vx, vy, wz, limits.linear, limits.yaw)
 
 
 def clamp_finger(rate: float, limits: Limits) -> tuple[float, bool]:

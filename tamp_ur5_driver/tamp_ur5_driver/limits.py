@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from tamp_planner.commands import clamp_planar
+
 from .calibration import Limits
 
 Twist = tuple[float, float, float]
@@ -20,15 +22,9 @@ ZERO: Twist = (0.0, 0.0, 0.0)
 
 
 def clamp_speed(twist: Twist, limits: Limits) -> tuple[Twist, bool]:
-    """Scale (vx, vy) down to max_linear_speed keeping its direction and clip wz to
-    max_angular_speed. Returns the twist and whether anything changed."""
-    vx, vy, wz = twist
-    speed = math.hypot(vx, vy)
-    clamped = speed > limits.max_linear_speed or abs(wz) > limits.max_angular_speed
-    if speed > limits.max_linear_speed:
-        vx, vy = vx * limits.max_linear_speed / speed, vy * limits.max_linear_speed / speed
-    wz = min(max(wz, -limits.max_angular_speed), limits.max_angular_speed)
-    return (vx, vy, wz), clamped
+    """Clamp a planar twist to max_linear_speed and max_angular_speed (see
+    `clamp_planar`). Returns the twist and whether anything changed."""
+    return clamp_planar(*twist, limits.max_linear_speed, limits.max_angular_speed)
 
 
 def keep_in_workspace(twist: Twist, xy: tuple[float, float], limits: Limits, dt: float

@@ -12,21 +12,14 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from tamp_planner.commands import ROS_BUILTIN_PARAMS, ParamError
 from tamp_planner.scene import Scene, SceneError, load_scene
 
 from .calibration import Calibration, CalibrationError, load_calibration
 
-#: Parameters that rclpy declares on every node by itself; accepted and ignored here.
-ROS_BUILTIN_PARAMS = frozenset({"use_sim_time", "start_type_description_service"})
+__all__ = ["DriverParams", "ParamError", "parse_params"]
+
 KNOWN_PARAMS = ("robot_ip", "mocap_server", "scene_file", "calibration_file")
-
-
-class ParamError(ValueError):
-    """A driver parameter is unknown, missing or bad; `name` says which."""
-
-    def __init__(self, name: str, problem: str) -> None:
-        super().__init__(f"parameter '{name}': {problem}")
-        self.name = name
 
 
 @dataclass(frozen=True)
