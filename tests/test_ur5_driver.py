@@ -12,6 +12,7 @@ and offset from the table, and Motive's frame is y-up, turned and offset.
 
 from __future__ import annotations
 
+import json
 import math
 import re
 import signal
@@ -25,6 +26,7 @@ import numpy as np
 import pytest
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
+from fakes.cell import CellPhysics
 from fakes.natnet_server import FakeNatNetServer
 from fakes.robotiq import FakeRobotiq
 from fakes.ur_controller import SPEED_STOP, SPEEDL, FakeURController, matrix_to_rotvec
@@ -40,13 +42,11 @@ from tamp_planner.ros_io import (
     GRIPPER_CMD,
     JOINT_STATES,
     RELIABLE_QOS,
-    STATUS,
     TOOL_POSE,
     body_topic,
     pose_msg_to_planar,
     twist_msg,
 )
-from tamp_planner.ros_markers import status_from_msg
 from tamp_planner.scene import Scene
 from tamp_planner.tasks import make_scene
 from tamp_ur5_driver.calibration import CalibrationError, load_calibration, parse_calibration
@@ -559,46 +559,56 @@ def test_bad_calibration_exits_2_naming_the_field(files, edit, needle) -> None:
     assert len(lines) == 1 and needle in lines[0] and "calibration_file" in lines[0], lines
 
 
-def test_bringup_ur5_runs_the_planner_against_the_fakes(tmp_path, files, cell) -> None:
-    """bringup --robot ur5 (recorder, driver, real planner node) against the fakes: the
-    controller integrates speedL into its tool, Motive serves the object where it is."""
+@pytest.fixture
+def physics(cell, scene: Scene):
+    """The cell's physics: the fake tool pushes a MuJoCo copy of the scene, whose objects
+    fake Motive serves where they are."""
+    ur, _, motive = cell
+    with CellPhysics(ur, motive, scene, parse_calibration(CALIBRATION)) as sim:
+        yield sim
+
+
+def test_bringup_ur5_runs_the_planner_against_the_fakes(tmp_path, files, cell, physics,
+                                                        scene) -> None:
+    """bringup --robot ur5 (recorder, driver, real planner node) against the fakes, a whole
+    push-low episode: the controller integrates speedL into its tool, the cell's physics
+    pushes the object with it and Motive serves the object where it is."""
     ur, _, _ = cell
     mcap = tmp_path / "run.mcap"
     proc = subprocess.Popen(BRINGUP + [
         "--robot", "ur5", "--robot-ip", "127.0.0.1", "--mocap-server", "127.0.0.1",
         "--calibration", str(files["calibration"]), "--scene", str(files["scene"]),
-        "--task", "push-low", "--planner", "mpc", "--domain", "28", "--record", str(mcap),
-        "--timeout", "90"], env=ros_env(28), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-        text=True)
+        "--task", "push-low", "--planner", "tampc", "--domain", "28", "--record", str(mcap),
+        "--timeout", "50", "--json"], env=ros_env(28), stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT, text=True)
+    t0 = time.monotonic()
     try:
         probe = Probe(28)
-        probe.listen(DiagnosticArray, STATUS, RELIABLE_QOS)
         probe.listen(DiagnosticArray, DIAGNOSTICS, RELIABLE_QOS)
-        t0 = time.monotonic()
-        ur.wait_for(lambda: any(e.data[0] == SPEEDL and math.hypot(*e.data[1][:2]) > 0.01
-                                for e in ur.events_of("command", t0)), 60.0,
-                    "the planner's first action as speedL")
-        t_action = time.monotonic()
-        wait_until(lambda: any("n_actions" in status_from_msg(m)
-                               for _, m in probe.messages(STATUS)), "the decision status", 10.0)
-        time.sleep(1.0)  # let the recorder catch up with the late topics
+        out, _ = proc.communicate(timeout=75)
         errors = [(round(t - t0, 2), msg) for t, lvl, msg, _ in diagnostics(probe, "arm") if lvl]
         probe.close()
-        proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
+    wall = time.monotonic() - t0
     speedl = [e.data[1] for e in ur.events_of("command", t0) if e.data[0] == SPEEDL]
-    fastest = max(math.hypot(*xd[:2]) for xd in speedl)
-    moved = table_of_base(ur.tool_pose()) - table_of_base(base_tcp_pose(*make_scene(
-        "push-low", 0).gripper.pose))
+    fastest = max((math.hypot(*xd[:2]) for xd in speedl), default=0.0)
+    moved = table_of_base(ur.tool_pose()) - table_of_base(base_tcp_pose(*scene.gripper.pose))
+    obj = physics.object_pose("object")
+    to_goal = math.dist(obj[:2], scene.goal.center)
+    pushed = math.dist(obj[:2], scene.objects[0].pose[:2])
     print(f"arm warnings and errors: {errors}")
-    print(f"first action {t_action - t0:.1f} s after bringup; {len(speedl)} speedL, fastest "
-          f"{fastest:.3f} m/s; tool moved {np.round(moved, 3)} m (table frame)")
-    assert proc.returncode == 3 and "interrupted" in out, out  # stopped by us, mid-episode
+    print(f"bringup ran {wall:.1f} s; {len(speedl)} speedL, fastest {fastest:.3f} m/s; tool "
+          f"moved {np.round(moved, 3)} m; object pushed {pushed:.3f} m to {np.round(obj, 3)}, "
+          f"{to_goal:.3f} m from the goal (radius {scene.goal.radius}); physics "
+          f"{physics.steps} steps, {physics.slipped_s:.2f} s slipped")
+    assert proc.returncode == 0, out
+    summary = json.loads(out.strip().splitlines()[-1])
+    assert summary["success"] and summary["robot"] == "ur5" and summary["n_actions"] >= 1, out
     assert fastest <= MAX_LINEAR + 1e-9 and np.linalg.norm(moved[:2]) > 0.005
+    assert pushed > 0.05 and to_goal < scene.goal.radius  # the physics' success too
     topics = mcap_counts(mcap)  # the driver's topics are recorded with the planner's
     for topic in (TOOL_POSE, JOINT_STATES, body_topic("object"), DIAGNOSTICS, CMD_VEL):
         assert topics.get(topic, 0) > 0, (topic, topics)
