@@ -27,6 +27,19 @@ def test_sweep_writes_results_and_resumes_without_repeating(tmp_path, capsys) ->
     assert main(args) == 0
     assert len(study.load_results(tmp_path / "results.jsonl")) == 2
     assert (tmp_path / "summary.csv").read_text().startswith("task,planner,level")
+    for name in ("success_rate.png", "total_time.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_plot_redraws_from_results_and_rejects_an_empty_dir(tmp_path, capsys) -> None:
+    assert main(["sweep", "--tasks", "push-low", "--planners", "tampc", "--levels", "none",
+                 "--scenes", "1", "--out", str(tmp_path)]) == 0
+    (tmp_path / "total_time.png").unlink()
+    capsys.readouterr()
+    assert main(["plot", str(tmp_path)]) == 0
+    assert "total_time.png" in capsys.readouterr().out
+    assert (tmp_path / "total_time.png").exists()
+    assert main(["plot", str(tmp_path / "nothing")]) == 2
 
 
 def test_summary_statistics() -> None:

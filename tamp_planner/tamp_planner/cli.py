@@ -4,6 +4,7 @@
     tamp episode --task push-low --planner tampc --uncertainty medium --seed 1 [--json]
     tamp sweep --tasks push-low,push-high --planners tampc,uampc,mpc --levels medium \
                --scenes 10 --out runs/study    # resumable; prints a Markdown summary
+    tamp plot DIR                                  # redraw success_rate.png, total_time.png
     tamp bench [--json]                            # decision times vs. the physics limit
 
 Exit status of `episode`: 0 success, 1 failure, 2 bad flag or scene file.
@@ -65,6 +66,8 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--out", required=True, metavar="DIR")
     sw.add_argument("--workers", type=int, default=1,
                     help="episodes at once (each gets cores/N threads; default 1)")
+    pl = sub.add_parser("plot", help="redraw a sweep's figures from DIR/results.jsonl")
+    pl.add_argument("dir", metavar="DIR")
     be = sub.add_parser("bench", help="decision times against the physics limit")
     be.add_argument("--repeats", type=int, default=7, help="decisions per workload")
     be.add_argument("--workloads", type=lambda t: [n for n in t.split(",") if n],
@@ -133,7 +136,23 @@ def _sweep(args: argparse.Namespace) -> int:
     records = [r for r in study.load_results(out / "results.jsonl") if study._key(r) in keys]
     rows = study.summarize(records)
     study.write_summary(rows, out / "summary.csv")
+    study.plot(rows, out)
     print(study.markdown_table(rows))
+    return 0
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from . import study
+
+    out = Path(args.dir)
+    records = study.load_results(out / "results.jsonl")
+    if not records:
+        print(f"tamp: error: no results in {out / 'results.jsonl'}", file=sys.stderr)
+        return 2
+    rows = study.summarize(records)
+    study.write_summary(rows, out / "summary.csv")
+    for path in study.plot(rows, out):
+        print(path)
     return 0
 
 
@@ -187,6 +206,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _sweep(args)
     if args.command == "bench":
         return _bench(args)
+    if args.command == "plot":
+        return _plot(args)
     return _episode(args)
 
 

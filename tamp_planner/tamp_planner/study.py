@@ -161,3 +161,56 @@ def markdown_table(rows: list[dict]) -> str:
             f"{r['mean_action_speed']:.2f} | {r['mean_total_time_s']:.1f} ± "
             f"{r['total_time_ci95_s']:.1f} | {r['mean_planning_time_s']:.1f} |")
     return "\n".join(lines)
+
+
+def _wilson95(successes: int, n: int) -> tuple[float, float]:
+    """95% Wilson interval of a success rate: (low, high)."""
+    if n == 0:
+        return 0.0, 0.0
+    p, z = successes / n, 1.96
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def plot(rows: list[dict], out: Path) -> list[Path]:
+    """The paper's Fig. 7: success rate and total time against the uncertainty level, one
+    panel per task, one line per planner, 95% intervals as error bars. Returns the PNGs."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tasks = sorted({r["task"] for r in rows})
+    planners = sorted({r["planner"] for r in rows})
+    paths = []
+    for name, ylabel in (("success_rate", "success rate (%)"), ("total_time", "total time (s)")):
+        fig, axes = plt.subplots(1, len(tasks), figsize=(5 * len(tasks), 3.6), squeeze=False)
+        for ax, task in zip(axes[0], tasks, strict=True):
+            for planner in planners:
+                cell = sorted((r for r in rows if r["task"] == task and r["planner"] == planner),
+                              key=lambda r: r["uncertainty_b"])
+                if not cell:
+                    continue
+                b = [r["uncertainty_b"] for r in cell]
+                if name == "success_rate":
+                    y = [100 * r["success_rate"] for r in cell]
+                    ci = [_wilson95(round(r["success_rate"] * r["episodes"]), r["episodes"])
+                          for r in cell]
+                    err = [[v - 100 * lo for v, (lo, _) in zip(y, ci, strict=True)],
+                           [100 * hi - v for v, (_, hi) in zip(y, ci, strict=True)]]
+                else:
+                    y = [r["mean_total_time_s"] for r in cell]
+                    err = [r["total_time_ci95_s"] for r in cell]
+                ax.errorbar(b, y, yerr=err, marker="o", capsize=3, label=planner.upper())
+            ax.set_title(task)
+            ax.set_xlabel("uncertainty level b")
+            ax.set_ylabel(ylabel)
+            ax.grid(alpha=0.3)
+            ax.legend()
+        fig.tight_layout()
+        path = out / f"{name}.png"
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        paths.append(path)
+    return paths
