@@ -22,7 +22,7 @@ from .cost import push_terminal
 from .planners import Decision, make_planner
 from .rollout import Rollouts
 from .scene import Scene
-from .world import World
+from .world import NU, World
 
 REST_SPEED = 0.01  #: m/s; below this an object counts as at rest. chosen.
 MAX_SETTLE_S = 1.0  #: extra settling allowed after t_rest before deciding anyway (s). chosen.
@@ -91,7 +91,7 @@ class Executor:
         elapsed = cfg.dt + cfg.t_rest
         chunk = max(1, round(0.1 / cfg.physics.timestep))
         while not at_rest(self.world, self.state) and elapsed < cfg.dt + cfg.t_rest + MAX_SETTLE_S:
-            states = self.rollouts.run(self.state, np.zeros((1, chunk, 4)))
+            states = self.rollouts.run(self.state, np.zeros((1, chunk, NU)))
             self.state = states[0, -1]
             elapsed += chunk * cfg.physics.timestep
         return elapsed

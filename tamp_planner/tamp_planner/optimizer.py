@@ -25,7 +25,8 @@ class Optimized:
 
     controls: (N, n, NU); lengths: (N,); per_action: (N, n) C*; values: (N, n) V~ with
     values[:, 0] the cost-to-go from x_0; boundaries: (N, n+1, nstate) the deterministic
-    trajectories; iterations: optimizer iterations run; costs: (N,) Sum(C*).
+    trajectories; settled: (N, nstate) each after its last action and t_rest; iterations:
+    optimizer iterations run; terms: the named cost terms of C*; costs: (N,) Sum(C*).
     """
 
     controls: np.ndarray
