@@ -8,6 +8,7 @@ STAMP := $(VENV)/.installed
 PACKAGES := tamp_planner tamp_sim_bridge tamp_ur5_driver
 export AMENT_PREFIX_PATH := $(abspath $(VENV))
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+export MUJOCO_GL ?= egl
 
 .PHONY: demo test test-slow lint env clean
 
@@ -15,6 +16,9 @@ env: $(STAMP)
 
 $(STAMP): ros_ws/requirements.txt $(foreach p,$(PACKAGES),$(p)/setup.py)
 	@$(PYTHON) -m venv --help >/dev/null 2>&1 || { apt-get update -qq && apt-get install -y -qq python3-venv; }
+	@# EGL for MuJoCo's offscreen renderer (tamp episode --render)
+	@ldconfig -p | grep -q 'libEGL.so.1 ' && ldconfig -p | grep -q libEGL_mesa || \
+	  { apt-get update -qq && apt-get install -y -qq libegl1 libegl-mesa0 libgl1 libgbm1; }
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -r ros_ws/requirements.txt
@@ -28,10 +32,10 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 
 test: $(STAMP) lint
-	$(PY) -m pytest -m "not slow"
+	$(VENV)/bin/pytest -m "not slow"
 
 test-slow: $(STAMP)
-	$(PY) -m pytest -m slow
+	$(VENV)/bin/pytest -m slow
 
 clean:
 	rm -rf $(VENV) .pytest_cache

@@ -12,9 +12,13 @@ Exit status of `episode`: 0 success, 1 failure, 2 bad flag or scene file.
 
 from __future__ import annotations
 
-import argparse
-import json
-import sys
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen snapshots; before mujoco is imported
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import sys  # noqa: E402
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -57,6 +61,8 @@ def _parser() -> argparse.ArgumentParser:
                     help="fail with 'timeout' after S s of planning plus execution (default 180)")
     ep.add_argument("--json", action="store_true", help="print one JSON object on one line")
     ep.add_argument("--progress", action="store_true", help="print each action as it runs")
+    ep.add_argument("--render", metavar="DIR",
+                    help="write PNG snapshots (initial, during, final, a strip) to DIR")
     sw = sub.add_parser("sweep", help="run a grid of seeded episodes (resumable)")
     sw.add_argument("--tasks", default="push-low,push-high", type=_names(GENERATORS))
     sw.add_argument("--planners", default=",".join(PLANNERS), type=_names(PLANNERS))
@@ -182,18 +188,36 @@ def _episode(args: argparse.Namespace) -> int:
         print(f"tamp: error: scene {args.scene}: {exc}", file=sys.stderr)
         return 2
 
-    def progress(i: int, decision, _state) -> None:
-        print(f"  action {i}: {decision.speed:.3f} m/s, decided in "
-              f"{decision.decision_time_s:.3f} s", file=sys.stderr, flush=True)
+    states = []
+
+    def on_action(i: int, decision, state) -> None:
+        states.append(state)
+        if args.progress:
+            print(f"  action {i}: {decision.speed:.3f} m/s, decided in "
+                  f"{decision.decision_time_s:.3f} s", file=sys.stderr, flush=True)
 
     if not args.time_limit > 0:
         print("tamp: error: --time-limit must be > 0", file=sys.stderr)
         return 2
     result = run_episode(scene, args.planner, args.uncertainty, args.seed, PlannerConfig(),
-                         time_limit_s=args.time_limit,
-                         on_action=progress if args.progress else None)
+                         time_limit_s=args.time_limit, on_action=on_action)
     print(json.dumps(result.to_dict()) if args.json else _summary(result))
+    if args.render:
+        _render(scene, states, result, Path(args.render))
     return 0 if result.success else 1
+
+
+def _render(scene: Scene, states: list, result: EpisodeResult, out: Path) -> None:
+    from .render import Snapshots
+    from .world import World
+
+    world = World(scene)
+    shots = Snapshots(world, out)
+    try:
+        paths = shots.episode(world.get_state(), states, result.success, result.failure)
+    finally:
+        shots.close()
+    print(f"snapshots: {', '.join(str(p) for p in paths)}", file=sys.stderr)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
