@@ -127,9 +127,9 @@ class PlannerNode(Node):
         self.cmd_pub = self.create_publisher(TwistStamped, ros_io.CMD_VEL,
                                              ros_io.COMMAND_QOS)
         self.grip_pub = self.create_publisher(Float64, ros_io.GRIPPER_CMD, ros_io.COMMAND_QOS)
-        self.plan_pub = self.create_publisher(MarkerArray, ros_io.PLAN, ros_io.RELIABLE_QOS)
+        self.plan_pub = self.create_publisher(MarkerArray, ros_io.PLAN, ros_io.LATCHED_QOS)
         self.status_pub = self.create_publisher(DiagnosticArray, ros_io.STATUS,
-                                                ros_io.RELIABLE_QOS)
+                                                ros_io.LATCHED_QOS)
         for obj in self.scene.objects:
             self.create_subscription(PoseStamped, ros_io.body_topic(obj.name),
                                      lambda m, n=obj.name: self._on_pose(n, m),

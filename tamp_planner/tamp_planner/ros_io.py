@@ -34,6 +34,11 @@ SENSOR_QOS: QoSProfile = qos_profile_sensor_data  #: best effort, keep last 5
 COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.VOLATILE)
 RELIABLE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+#: /tamp/plan and /tamp/status: reliable and transient-local, so a late joiner (the recorder
+#: subscribing as topics appear, a viewer) still gets the last messages. A volatile
+#: reliable subscription matches it too.
+LATCHED_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def body_topic(name: str) -> str:
