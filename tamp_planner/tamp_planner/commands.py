@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import math
 
+from .scene import Scene, SceneError, load_scene
+
 #: Parameters that rclpy declares on every node by itself; nodes accept and ignore them.
 ROS_BUILTIN_PARAMS = frozenset({"use_sim_time", "start_type_description_service"})
 
@@ -28,3 +30,13 @@ def clamp_planar(vx: float, vy: float, wz: float, max_linear: float, max_yaw: fl
     if speed > max_linear:
         vx, vy = vx * max_linear / speed, vy * max_linear / speed
     return (vx, vy, min(max(wz, -max_yaw), max_yaw)), clamped
+
+
+def scene_param(path: str, name: str = "scene_file") -> Scene:
+    """Load the scene a node parameter names; a bad or unreadable file is a ParamError."""
+    try:
+        return load_scene(path)
+    except SceneError as exc:
+        raise ParamError(name, f"{path}: {exc}") from None
+    except OSError as exc:
+        raise ParamError(name, f"cannot read {path}: {exc.strerror or exc}") from None

@@ -11,9 +11,9 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
-from tamp_planner.commands import ROS_BUILTIN_PARAMS, ParamError
+from tamp_planner.commands import ROS_BUILTIN_PARAMS, ParamError, scene_param
 from tamp_planner.config import UNCERTAINTY_LEVELS, PlannerConfig, parse_uncertainty
-from tamp_planner.scene import Scene, SceneError, load_scene
+from tamp_planner.scene import Scene
 
 
 @dataclass(frozen=True)
@@ -93,12 +93,7 @@ def _scene(value: object) -> Scene:
         raise ParamError("scene_file", "is required (-p scene_file:=path/to/scene.yaml)")
     if not isinstance(value, str) or not value:
         raise ParamError("scene_file", f"must be a path, got {value!r}")
-    try:
-        return load_scene(value)
-    except SceneError as exc:
-        raise ParamError("scene_file", f"{value}: {exc}") from None
-    except OSError as exc:
-        raise ParamError("scene_file", f"cannot read {value}: {exc.strerror or exc}") from None
+    return scene_param(value)
 
 
 def parse_params(raw: Mapping[str, object]) -> BridgeParams:

@@ -12,8 +12,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from tamp_planner.commands import ROS_BUILTIN_PARAMS, ParamError
-from tamp_planner.scene import Scene, SceneError, load_scene
+from tamp_planner.commands import ROS_BUILTIN_PARAMS, ParamError, scene_param
+from tamp_planner.scene import Scene
 
 from .calibration import Calibration, CalibrationError, load_calibration
 
@@ -50,15 +50,6 @@ def _path(name: str, value: object) -> str:
     return value
 
 
-def _scene(path: str) -> Scene:
-    try:
-        return load_scene(path)
-    except SceneError as exc:
-        raise ParamError("scene_file", f"{path}: {exc}") from None
-    except OSError as exc:
-        raise ParamError("scene_file", f"cannot read {path}: {exc.strerror or exc}") from None
-
-
 def _calibration(path: str) -> Calibration:
     try:
         return load_calibration(path)
@@ -78,5 +69,5 @@ def parse_params(raw: Mapping[str, object]) -> DriverParams:
     mocap_server = _host("mocap_server", raw.get("mocap_server"))
     scene_file = _path("scene_file", raw.get("scene_file"))
     calibration_file = _path("calibration_file", raw.get("calibration_file"))
-    return DriverParams(robot_ip, mocap_server, scene_file, _scene(scene_file),
+    return DriverParams(robot_ip, mocap_server, scene_file, scene_param(scene_file),
                         calibration_file, _calibration(calibration_file))
