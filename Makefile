@@ -1,4 +1,5 @@
-# make demo: create .venv if missing, then run a recorded push over ROS 2 in simulation.
+# make demo: create .venv if missing, then run a recorded push over ROS 2 in simulation and
+# render its snapshots.
 # make test: create .venv if missing, then run the test suite (and ruff).
 SHELL := /bin/bash
 PYTHON ?= python3
@@ -25,8 +26,16 @@ $(STAMP): ros_ws/requirements.txt $(foreach p,$(PACKAGES),$(p)/setup.py)
 	$(PY) -m pip install -q $(foreach p,$(PACKAGES),-e ./$(p))
 	touch $@
 
+# the run: runs/<stamp>.mcap, its scene runs/<stamp>.scene.yaml, snapshots runs/<stamp>-snapshots/
 demo: $(STAMP)
-	$(PY) bringup_scripts/bringup.py --robot sim --task push-high --seed 1 --planner tampc
+	@run=runs/$$(date +%Y%m%d-%H%M%S); \
+	$(PY) bringup_scripts/bringup.py --robot sim --task push-high --seed 1 --planner tampc \
+	  --record $$run.mcap; status=$$?; \
+	if [ -f $$run.mcap ]; then \
+	  $(PY) bringup_scripts/snapshots.py $$run.mcap --out $$run-snapshots || \
+	    { [ $$status -ne 0 ] || status=1; }; \
+	fi; \
+	exit $$status
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

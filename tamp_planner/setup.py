@@ -14,6 +14,8 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
     ],
     install_requires=["setuptools"],
+    # `tamp sweep --ray ADDRESS`: episodes as tasks on a Ray cluster (pip install .[ray])
+    extras_require={"ray": ["ray>=2.40"]},
     zip_safe=True,
     python_requires=">=3.10",
     entry_points={"console_scripts": [

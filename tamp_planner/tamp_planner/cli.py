@@ -4,6 +4,7 @@
     tamp episode --task push-low --planner tampc --uncertainty medium --seed 1 [--json]
     tamp sweep --tasks push-low,push-high --planners tampc,uampc,mpc --levels medium \
                --scenes 10 --out runs/study    # resumable; prints a Markdown summary
+               [--workers N | --ray local|auto|HOST:PORT [--ray-cpus N]] [--snapshots K]
     tamp plot DIR                                  # redraw success_rate.png, total_time.png
     tamp bench [--json]                            # decision times vs. the physics limit
 
@@ -70,8 +71,19 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--scenes", type=int, default=20, help="seeds 0..N-1 per cell")
     sw.add_argument("--first-seed", type=int, default=0)
     sw.add_argument("--out", required=True, metavar="DIR")
-    sw.add_argument("--workers", type=int, default=1,
-                    help="episodes at once (each gets cores/N threads; default 1)")
+    sw.add_argument("--workers", type=int, default=None,
+                    help="episodes at once on this machine (each gets cores/N threads; "
+                         "default 1)")
+    sw.add_argument("--ray", metavar="ADDRESS",
+                    help="run the episodes as Ray tasks (the ray extra): 'local' starts Ray on "
+                         "this machine's cores, 'auto' connects to the cluster of RAY_ADDRESS "
+                         "or of `ray start` here, HOST:PORT to a cluster's head (every node "
+                         "needs the package); the same results file")
+    sw.add_argument("--ray-cpus", type=int, default=1, metavar="N",
+                    help="with --ray: CPUs each episode asks for and plans on (default 1)")
+    sw.add_argument("--snapshots", type=int, default=0, metavar="K",
+                    help="render the first K seeds of each task/planner/level run now to "
+                         "DIR/snapshots/<task>-<planner>-<level>-<seed>/ (default 0)")
     pl = sub.add_parser("plot", help="redraw a sweep's figures from DIR/results.jsonl")
     pl.add_argument("dir", metavar="DIR")
     be = sub.add_parser("bench", help="decision times against the physics limit")
@@ -120,23 +132,42 @@ def _levels(text: str) -> list[str]:
     return levels
 
 
+def _sweep_flags(args: argparse.Namespace) -> str | None:
+    """Why the sweep flags are bad, or None."""
+    if args.scenes < 1 or (args.workers is not None and args.workers < 1):
+        return "--scenes and --workers must be >= 1"
+    if args.ray is not None and args.workers is not None:
+        return "--workers is for this machine's pool; with --ray, set --ray-cpus per episode"
+    if args.ray_cpus < 1 or args.snapshots < 0:
+        return "--ray-cpus must be >= 1 and --snapshots >= 0"
+    return None
+
+
 def _sweep(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from . import study
 
-    if args.scenes < 1 or args.workers < 1:
-        print("tamp: error: --scenes and --workers must be >= 1", file=sys.stderr)
+    bad = _sweep_flags(args)
+    if bad:
+        print(f"tamp: error: {bad}", file=sys.stderr)
         return 2
     out = Path(args.out)
     jobs = study.grid(args.tasks, args.planners, args.levels, args.scenes, args.first_seed)
     done = len(jobs) - len({j.key for j in jobs} - {study._key(r) for r in
                                                      study.load_results(out / "results.jsonl")})
     bar = tqdm(total=len(jobs), initial=done, unit="episode", dynamic_ncols=True)
-    for record in study.run_jobs(jobs, out, args.workers):
-        bar.set_postfix_str(f"{record['task']} {record['planner']} {record['level']} "
-                            f"seed {record['scene_seed']}", refresh=False)
-        bar.update()
+    try:
+        for record in study.run_jobs(jobs, out, args.workers or 1, args.ray, args.ray_cpus,
+                                     args.snapshots):
+            bar.set_postfix_str(f"{record['task']} {record['planner']} {record['level']} "
+                                f"seed {record['scene_seed']}", refresh=False)
+            bar.update()
+    except study.BackendError as exc:
+        bar.leave = False  # the reason alone stays on screen
+        bar.close()
+        print(f"tamp: error: {exc}", file=sys.stderr)
+        return 2
     bar.close()
     keys = {j.key for j in jobs}
     records = [r for r in study.load_results(out / "results.jsonl") if study._key(r) in keys]

@@ -7,6 +7,13 @@ summary as a Markdown table. Running the same command again skips finished episo
 Planning time is wall-clock time, so it depends on the cores each episode gets: by default
 one episode runs at a time on every core; `--workers N` runs N at once, each on
 cores/N threads, which is faster overall but inflates each episode's planning time.
+
+Backends: a local process pool (default), or Ray (`--ray ADDRESS`, the optional `ray`
+extra): every episode is a Ray task that asks for `ray_cpus` CPUs and plans on that many
+threads; the records come back to this process and go to the same results file as they
+finish. `--snapshots K` renders the first K seeds of every (task, planner, level) cell to
+DIR/snapshots/<task>-<planner>-<level>-<seed>/; the episode sends its states back and
+this process renders them, so it works the same with either backend.
 """
 
 from __future__ import annotations
@@ -14,12 +21,15 @@ from __future__ import annotations
 import csv
 import hashlib
 import json
+import logging
 import math
 import os
+import socket
 from collections.abc import Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -27,6 +37,7 @@ from .config import PlannerConfig, parse_uncertainty
 from .episode import run_episode
 from .tasks import make_scene
 
+RAY_OBJECT_STORE_BYTES = 256 * 2**20  #: object store of a local Ray instance (bytes). chosen.
 
 @dataclass(frozen=True)
 class Job:
@@ -56,12 +67,19 @@ def grid(tasks: Iterable[str], planners: Iterable[str], levels: Iterable[str],
             for s in range(first_seed, first_seed + scenes)]
 
 
-def run_job(job: Job, nthread: int | None = None) -> dict:
-    """Run one episode; the record holds every `tamp episode --json` field plus the level,
-    the scene seed and the configuration hash."""
+def run_job(job: Job, nthread: int | None = None,
+            states: list[np.ndarray] | None = None) -> dict:
+    """Run one episode on `nthread` planning threads; the record holds every
+    `tamp episode --json` field plus the level, the scene seed and the configuration hash.
+    If `states` is a list, the state (nstate,) after each action is appended to it."""
     cfg = PlannerConfig(nthread=nthread)
+
+    def on_action(_i: int, _decision: object, state: np.ndarray) -> None:
+        if states is not None:
+            states.append(np.array(state))
+
     result = run_episode(make_scene(job.task, job.seed), job.planner,
-                         parse_uncertainty(job.level), job.seed, cfg)
+                         parse_uncertainty(job.level), job.seed, cfg, on_action=on_action)
     record = result.to_dict()
     record.update(level=job.level, scene_seed=job.seed, config_hash=config_hash(cfg))
     return record
@@ -84,32 +102,136 @@ def _key(record: dict) -> tuple[str, str, str, int]:
     return (record["task"], record["planner"], record["level"], int(record["scene_seed"]))
 
 
-def _run_job_args(args: tuple[Job, int | None]) -> dict:
-    return run_job(*args)
+Work = tuple[Job, int | None, bool]  #: (job, planning threads, keep the states)
+Done = tuple[Job, dict, list[np.ndarray]]  #: (job, record, states after each action or [])
 
 
-def run_jobs(jobs: list[Job], out: Path, workers: int = 1) -> Iterator[dict]:
-    """Run the jobs not yet in out/results.jsonl, appending each record as it finishes."""
+class BackendError(Exception):
+    """The Ray backend cannot start: the extra is missing or the cluster is unreachable."""
+
+
+def _work(work: Work) -> Done:
+    """One episode for a worker process or a Ray task."""
+    job, nthread, keep = work
+    states: list[np.ndarray] = []
+    record = run_job(job, nthread, states if keep else None)
+    return job, record, states
+
+
+def snapshot_keys(jobs: list[Job], k: int) -> set[tuple[str, str, str, int]]:
+    """Keys of the first (lowest) k seeds of every (task, planner, level) cell."""
+    cells: dict[tuple[str, str, str], list[int]] = {}
+    for j in jobs:
+        cells.setdefault((j.task, j.planner, j.level), []).append(j.seed)
+    return {(*cell, s) for cell, seeds in cells.items() for s in sorted(set(seeds))[:k]}
+
+
+def write_snapshots(job: Job, record: dict, states: list[np.ndarray], out: Path) -> list[Path]:
+    """An episode's snapshots as `tamp episode --render` writes them, in
+    out/snapshots/<task>-<planner>-<level>-<seed>/; returns the PNG paths."""
+    from .render import Snapshots
+    from .world import World
+
+    world = World(make_scene(job.task, job.seed))
+    shots = Snapshots(world, out / "snapshots" / "-".join(map(str, job.key)))
+    try:
+        return shots.episode(world.get_state(), states, record["success"], record["failure"])
+    finally:
+        shots.close()
+
+
+def _local(work: list[Work], workers: int) -> Iterator[Done]:
+    """The episodes in order, here (workers <= 1) or on a process pool of `workers`."""
+    if workers <= 1:
+        yield from map(_work, work)
+        return
+    pool = ProcessPoolExecutor(max_workers=workers)
+    try:
+        yield from pool.map(_work, work)
+    finally:
+        pool.shutdown(cancel_futures=True)
+
+
+def _check_reachable(address: str, timeout_s: float = 5.0) -> None:
+    """Raise BackendError unless a TCP connection to host:port (ray:// allowed) opens."""
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not host or not port.isdigit():
+        raise BackendError(f"bad Ray address {address!r}: want local, auto or HOST:PORT")
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout_s).close()
+    except OSError as exc:
+        raise BackendError(f"cannot reach the Ray cluster at {address}: {exc}") from None
+
+
+def _ray_connect(address: str) -> tuple[Any, bool]:
+    """Import ray and connect: 'local' starts an instance on this machine's cores, 'auto'
+    finds a running cluster, HOST:PORT connects to one. Returns (ray, started)."""
+    try:
+        import ray
+    except ImportError:
+        raise BackendError("install the ray extra: pip install tamp_planner[ray]") from None
+    if ray.is_initialized():  # the caller's own session: use it, leave it running
+        return ray, False
+    opts = dict(include_dashboard=False, log_to_driver=False, logging_level=logging.WARNING)
+    if address == "local":  # records are small: a small object store fits any /dev/shm
+        opts.update(num_cpus=os.cpu_count() or 1, object_store_memory=RAY_OBJECT_STORE_BYTES)
+    elif address != "auto":
+        _check_reachable(address)
+    try:
+        ray.init(address=address, **opts)
+    except (ConnectionError, TimeoutError, ValueError, RuntimeError, ImportError) as exc:
+        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise BackendError(f"cannot connect to Ray at {address}: {reason}") from None
+    return ray, True
+
+
+def _ray(work: list[Work], address: str, cpus: int) -> Iterator[Done]:
+    """The episodes as Ray tasks of `cpus` CPUs each, yielded as they finish."""
+    ray, started = _ray_connect(address)
+    pending: list = []
+    try:
+        task = ray.remote(num_cpus=cpus, max_retries=0)(_work)
+        pending = [task.remote(w) for w in work]
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            yield ray.get(ready[0])
+    finally:
+        for ref in pending:
+            ray.cancel(ref)
+        if started:
+            ray.shutdown()
+
+
+def run_jobs(jobs: list[Job], out: Path, workers: int = 1, ray_address: str | None = None,
+             ray_cpus: int = 1, snapshots: int = 0) -> Iterator[dict]:
+    """Run the jobs not yet in out/results.jsonl, appending each record as it finishes.
+
+    Locally, `workers` episodes run at once on cores/workers threads each. With
+    `ray_address` ('local', 'auto' or HOST:PORT) each episode is a Ray task of `ray_cpus`
+    CPUs and threads. The first `snapshots` seeds of each cell run now are rendered first.
+    Raises BackendError (on the first next()) if Ray cannot be used."""
     out.mkdir(parents=True, exist_ok=True)
     path = out / "results.jsonl"
     done = {_key(r) for r in load_results(path)}
     todo = [j for j in jobs if j.key not in done]
-    nthread = max(1, (os.cpu_count() or 1) // max(1, workers))
+    if not todo:
+        return
+    shots = snapshot_keys(jobs, snapshots)
+    if ray_address is None:
+        nthread = max(1, (os.cpu_count() or 1) // max(1, workers))
+        results = _local([(j, nthread, j.key in shots) for j in todo], workers)
+    else:
+        results = _ray([(j, ray_cpus, j.key in shots) for j in todo], ray_address, ray_cpus)
     with path.open("a") as sink:
-        if workers <= 1:
-            results: Iterable[dict] = (run_job(j, nthread) for j in todo)
-            pool = None
-        else:
-            pool = ProcessPoolExecutor(max_workers=workers)
-            results = pool.map(_run_job_args, [(j, nthread) for j in todo])
         try:
-            for record in results:
+            for job, record, states in results:
+                if job.key in shots:
+                    write_snapshots(job, record, states, out)
                 sink.write(json.dumps(record) + "\n")
                 sink.flush()
                 yield record
         finally:
-            if pool is not None:
-                pool.shutdown(cancel_futures=True)
+            results.close()  # stops the pool or the Ray tasks still running
 
 
 def _ci95(values: np.ndarray) -> float:

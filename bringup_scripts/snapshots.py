@@ -1,0 +1,240 @@
+"""Snapshots of a recorded run: the scene at its decisions, rendered from the MCAP file.
+
+Script::
+
+    python bringup_scripts/snapshots.py RUN.mcap [--scene SCENE.yaml] --out DIR
+
+It reads the object and tool poses (``/optitrack/<object>/pose``, ``/ur5/tool_pose`` and the
+finger opening on ``/ur5/joint_states``, all in frame ``table``), the decisions (one
+``/tamp/plan`` message each) and the outcome (``/tamp/status``) with mcap_ros2's decoder,
+so it needs neither rclpy nor a ROS graph. It writes what ``tamp episode --render`` writes:
+the scene at the first decision, after about a third and two thirds of the actions (the
+poses when the next decision was published), the end (the poses when ``/tamp/status``
+first said success or failed) with the outcome, and all of them in ``strip.png``. A file
+that ends early (a killed recorder) is read up to where it ends.
+
+The scene defaults to RUN.scene.yaml, which bringup.py writes next to its recording.
+Exit status: 0 written; 2 a missing or unreadable file, a bad scene, or no decision in it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import struct
+import sys
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, NoReturn
+
+import numpy as np
+
+TOOL_POSE = "/ur5/tool_pose"  # the topic names of tamp_planner.ros_io (which needs rclpy)
+JOINT_STATES = "/ur5/joint_states"
+PLAN = "/tamp/plan"
+STATUS = "/tamp/status"
+FINAL = ("success", "failed")  #: /tamp/status states that end a run
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+
+def body_topic(name: str) -> str:
+    """Motion-capture topic of a rigid body (as ros_io.body_topic)."""
+    return f"/optitrack/{name}/pose"
+
+
+class SnapshotError(Exception):
+    """The recording cannot be rendered (missing, not MCAP, no decision, bad scene)."""
+
+
+@dataclass
+class Series:
+    """Samples of one topic: log times (ns) and values (n, k); `sort` before `at`."""
+
+    times: list[int] = field(default_factory=list)
+    values: list[list[float]] = field(default_factory=list)
+
+    def sort(self) -> None:
+        """Order the samples by log time (the recorder writes them as they arrive)."""
+        order = sorted(range(len(self.times)), key=self.times.__getitem__)
+        self.times = [self.times[i] for i in order]
+        self.values = [self.values[i] for i in order]
+
+    def at(self, t_ns: int) -> np.ndarray | None:
+        """The last value logged at or before t_ns (else the first one); None if empty."""
+        if not self.times:
+            return None
+        i = max(0, int(np.searchsorted(self.times, t_ns, side="right")) - 1)
+        return np.asarray(self.values[i], dtype=float)
+
+
+@dataclass
+class Recording:
+    """What a run's MCAP says about its episode."""
+
+    poses: dict[str, Series]  #: topic -> [x, y, yaw] (m, m, rad) in frame table
+    fingers: Series  #: finger opening (m) from /ur5/joint_states
+    plans: list[int]  #: log time (ns) of each /tamp/plan message: one per decision
+    outcome: tuple[int, str, str] | None = None  #: (log time ns, state, reason), first final
+    truncated: bool = False
+
+
+def planar(pose: Any) -> list[float]:
+    """[x, y, yaw] of a decoded geometry_msgs/Pose (yaw about z, as ros_io does)."""
+    p, q = pose.position, pose.orientation
+    yaw = np.arctan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+    return [float(p.x), float(p.y), float(yaw)]
+
+
+def _status(msg: Any) -> dict[str, str]:
+    """The planner's values of a decoded /tamp/status message (as ros_markers does)."""
+    for s in msg.status:
+        if s.name == "tamp_planner":
+            return {kv.key: kv.value for kv in s.values}
+    return {}
+
+
+def check_mcap(path: Path) -> None:
+    """Raise SnapshotError unless path is a readable file that starts as MCAP does."""
+    try:
+        with open(path, "rb") as handle:
+            magic = handle.read(len(MCAP_MAGIC))
+    except OSError as exc:
+        raise SnapshotError(f"cannot read {path}: {exc.strerror or exc}") from None
+    if magic != MCAP_MAGIC:
+        raise SnapshotError(f"not an MCAP file: {path}")
+
+
+def _messages(path: Path, topics: list[str], rec: Recording) -> Iterator[tuple[str, int, Any]]:
+    """(topic, log time ns, decoded message) in file order; sets rec.truncated on an early
+    end or a damaged record, after yielding every message before it."""
+    from mcap.exceptions import McapError
+    from mcap.reader import NonSeekingReader
+    from mcap_ros2.decoder import DecoderFactory
+
+    check_mcap(path)
+    with open(path, "rb") as handle:
+        reader = NonSeekingReader(handle, validate_crcs=True, decoder_factories=[DecoderFactory()])
+        try:
+            for _, channel, message, decoded in reader.iter_decoded_messages(
+                    topics=topics, log_time_order=False):
+                yield channel.topic, message.log_time, decoded
+        except (McapError, struct.error, ValueError, EOFError):
+            rec.truncated = True
+
+
+def read_recording(path: Path, objects: list[str]) -> Recording:
+    """Poses, decisions and outcome of a run, for the named objects."""
+    topics = [body_topic(n) for n in objects] + [TOOL_POSE]
+    rec = Recording({t: Series() for t in topics}, Series(), [])
+    for topic, t, msg in _messages(path, [*topics, JOINT_STATES, PLAN, STATUS], rec):
+        if topic in rec.poses:
+            rec.poses[topic].times.append(t)
+            rec.poses[topic].values.append(planar(msg.pose))
+        elif topic == JOINT_STATES and "fingers" in msg.name:
+            rec.fingers.times.append(t)
+            rec.fingers.values.append([float(msg.position[list(msg.name).index("fingers")])])
+        elif topic == PLAN:
+            rec.plans.append(t)
+        elif topic == STATUS and rec.outcome is None:
+            values = _status(msg)
+            if values.get("state") in FINAL:
+                rec.outcome = (t, values["state"], values.get("reason", ""))
+    for series in (*rec.poses.values(), rec.fingers):
+        series.sort()
+    rec.plans.sort()
+    return rec
+
+
+def state_at(world: Any, rec: Recording, t_ns: int) -> np.ndarray:
+    """The world's state at rest with every pose as last logged at t_ns (start poses where
+    a topic has no sample)."""
+    base = world.get_state()
+    objects = [rec.poses[body_topic(n)].at(t_ns) for n in world.object_names]
+    start = world.object_poses(base)
+    objects = [p if p is not None else start[i] for i, p in enumerate(objects)]
+    tool, finger = rec.poses[TOOL_POSE].at(t_ns), rec.fingers.at(t_ns)
+    gripper = world.gripper_pose(base)
+    if tool is not None:
+        gripper[:3] = tool
+    if finger is not None:
+        gripper[3] = finger[0]
+    state = world.with_poses(base, np.array(objects), gripper)
+    right = world.model.joint("finger_right_joint").qposadr[0]  # coupled to the left one
+    state[world.index.qpos0 + right] = gripper[3]
+    return state
+
+
+def sample_times(rec: Recording) -> tuple[int, list[int]]:
+    """(time of the initial snapshot, time after each action) in ns: the first decision,
+    each later decision, and the end (the final status, else the last pose logged)."""
+    if not rec.plans:
+        raise SnapshotError("no decision (/tamp/plan) in the recording")
+    last_pose = max((max(s.times) for s in rec.poses.values() if s.times), default=rec.plans[-1])
+    end = rec.outcome[0] if rec.outcome else last_pose
+    return rec.plans[0], [*rec.plans[1:], end]
+
+
+def outcome(rec: Recording) -> tuple[bool, str | None]:
+    """(success, failure reason) as /tamp/status reported them."""
+    if rec.outcome is None:
+        return False, "no outcome recorded"
+    _, state, reason = rec.outcome
+    return state == "success", None if state == "success" else reason or state
+
+
+def render(mcap: Path, scene_file: Path, out: Path) -> list[Path]:
+    """Write the run's snapshots and strip to out; returns the PNG paths."""
+    from tamp_planner.render import Snapshots
+    from tamp_planner.scene import SceneError, load_scene
+    from tamp_planner.world import World
+
+    check_mcap(mcap)
+    try:
+        world = World(load_scene(scene_file))
+    except (SceneError, OSError) as exc:
+        raise SnapshotError(f"scene {scene_file}: {exc}") from None
+    rec = read_recording(mcap, world.object_names)
+    first, after = sample_times(rec)
+    success, failure = outcome(rec)
+    if rec.truncated:
+        print(f"snapshots.py: warning: {mcap} ends early; rendered what it holds",
+              file=sys.stderr)
+    shots = Snapshots(world, out)
+    try:
+        return shots.episode(state_at(world, rec, first), [state_at(world, rec, t) for t in after],
+                             success, failure)
+    finally:
+        shots.close()
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:  # noqa: D102
+        _fail(message)
+
+
+def _fail(reason: str) -> NoReturn:
+    print(f"snapshots.py: error: {reason}", file=sys.stderr, flush=True)
+    sys.exit(2)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Render the snapshots of the run named on the command line."""
+    p = _Parser(description="Render snapshots of a recorded run (MCAP) as PNG files.")
+    p.add_argument("mcap", type=Path, help="the run's .mcap file")
+    p.add_argument("--scene", type=Path, help="scene YAML (default: RUN.scene.yaml beside it)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR")
+    args = p.parse_args(argv)
+    if not args.mcap.is_file():
+        _fail(f"no such file: {args.mcap}")
+    os.environ.setdefault("MUJOCO_GL", "egl")  # before tamp_planner imports mujoco
+    try:
+        paths = render(args.mcap, args.scene or args.mcap.with_suffix(".scene.yaml"), args.out)
+    except SnapshotError as exc:
+        _fail(str(exc))
+    print(f"snapshots: {', '.join(str(p) for p in paths)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
