@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import sys
 
@@ -10,9 +9,6 @@ import pytest
 
 from tamp_planner import study
 from tamp_planner.cli import main
-
-needs_ray = pytest.mark.skipif(importlib.util.find_spec("ray") is None,
-                               reason="the ray extra is not installed")
 
 # push-high at low noise: four actions per episode, so the snapshots have middle frames
 SWEEP = ["sweep", "--tasks", "push-high", "--planners", "tampc", "--levels", "low",
@@ -26,7 +22,6 @@ def _by_key(path) -> dict:
     return {study._key(r): r for r in study.load_results(path)}
 
 
-@needs_ray
 def test_ray_backend_writes_the_same_records_and_resumes(tmp_path, capsys) -> None:
     local, ray_dir = tmp_path / "local", tmp_path / "ray"
     assert main([*SWEEP, "--out", str(local)]) == 0
@@ -49,7 +44,6 @@ def test_ray_backend_writes_the_same_records_and_resumes(tmp_path, capsys) -> No
     assert [json.loads(line)["scene_seed"] for line in lines.splitlines()].count(0) == 1
 
 
-@needs_ray
 @pytest.mark.parametrize("address", ["auto", "127.0.0.1:1", "no-port"])
 def test_an_unreachable_ray_address_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch,
                                                            address) -> None:
