@@ -8,6 +8,13 @@ gripper is behind the target (the usual case), and otherwise go round the target
 gripper's own side first: to beside it, then behind it, then on to the goal. Without this
 the optimizer, seeded with a line that misses the target, could circle a displaced object
 for minutes. Along the path the gripper turns at a constant rate to face the push.
+
+On a table made of several rectangles (Fig. 8's L) the goal may be out of straight sight.
+The target's route then runs through corner waypoints, the centres where two rectangles
+overlap (the shortest chain of straight legs that stay in the safe zone), and the gripper
+path pushes leg by leg, going round the target at each corner to push the next leg. The
+push direction, which the gripper turns to face, is then the first leg's. On a single
+rectangle every goal is in sight and the path is the straight line above.
 """
 
 from __future__ import annotations
@@ -16,10 +23,20 @@ import math
 
 import numpy as np
 
+from .scene import Table
 from .world import NU, World
 
 #: Extra clearance (m) when the path goes round the target. chosen.
 CLEARANCE = 0.02
+#: Clearance (m) inside the safe zone that a push must keep to head straight for the goal;
+#: closer to the edge of a union of rectangles (an L's inner corner) it goes by a corner
+#: waypoint. chosen: on push-L's 0.25 m arms only the middle 5 cm of the 15 cm safe zone
+#: sees round the corner, so a push does not skim the inner corner. 0 and 0.025 (tried) gave
+#: TAMPC the same 5 of 6 successes on push-L seeds 0-5 at medium (with 0.3 m arms).
+ROUTE_CLEARANCE = 0.05
+#: Spacing (m) of the points where a straight push is checked against the safe zone, and
+#: the distance (m) at which the target has reached a corner waypoint. chosen.
+SIGHT_STEP, REACHED = 0.01, 0.001
 
 
 def n_actions(k: int, n_min: int, n_max: int, n_candidates: int) -> int:
@@ -42,39 +59,122 @@ def _rotate(v: np.ndarray, angle: float) -> np.ndarray:
     return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
 
 
+def _unit(v: np.ndarray) -> np.ndarray:
+    """v (2,) scaled to length 1; +y for a zero vector."""
+    dist = float(np.linalg.norm(v))
+    return v / dist if dist > 1e-9 else np.array([0.0, 1.0])
+
+
+def _in_sight(world: World, a: np.ndarray, b: np.ndarray) -> bool:
+    """True if the segment a-b (2,) goes no further outside the safe zone shrunk by
+    ROUTE_CLEARANCE than its ends do. Always true on one rectangle: it is convex."""
+    table = world.scene.table
+    if len(table.rects) == 1:
+        return True
+    n = max(2, math.ceil(float(np.linalg.norm(b - a)) / SIGHT_STEP) + 1)
+    points = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+    d = table.distance_outside(points, world.scene.safe_margin + ROUTE_CLEARANCE)
+    return bool(d.max() <= max(d[0], d[-1]) + 1e-9)
+
+
+def corner_waypoints(table: Table) -> list[np.ndarray]:
+    """Centres (2,) of the overlaps of every two of the table's rectangles (m)."""
+    corners = []
+    for i, r in enumerate(table.rects):
+        for s in table.rects[i + 1:]:
+            lo = np.maximum(np.subtract(r.center, np.divide(r.size, 2)),
+                            np.subtract(s.center, np.divide(s.size, 2)))
+            hi = np.minimum(np.add(r.center, np.divide(r.size, 2)),
+                            np.add(s.center, np.divide(s.size, 2)))
+            if np.all(hi > lo):
+                corners.append((lo + hi) / 2)
+    return corners
+
+
+def _shortest_chain(world: World, nodes: list[np.ndarray]) -> list[int]:
+    """Indices of the shortest chain of in-sight segments from nodes[0] to nodes[-1]
+    (Dijkstra over the few nodes); [0, last] if there is none."""
+    n = len(nodes)
+    dist, prev, done = np.full(n, np.inf), [0] * n, np.zeros(n, dtype=bool)
+    dist[0] = 0.0
+    while True:
+        i = int(np.argmin(np.where(done, np.inf, dist)))
+        if done[i] or not np.isfinite(dist[i]) or i == n - 1:
+            break
+        done[i] = True
+        for j in np.flatnonzero(~done):
+            step = dist[i] + float(np.linalg.norm(nodes[j] - nodes[i]))
+            if step < dist[j] and _in_sight(world, nodes[i], nodes[j]):
+                dist[j], prev[j] = step, i
+    if not np.isfinite(dist[-1]):
+        return [0, n - 1]
+    chain = [n - 1]
+    while chain[-1] != 0:
+        chain.append(prev[chain[-1]])
+    return chain[::-1]
+
+
+def push_route(world: World, state: np.ndarray) -> np.ndarray:
+    """Points (m, 2) the target's centre is pushed through (m, table frame): from where it
+    is straight to the goal centre when in sight, else by the shortest chain of corner
+    waypoints (the centres where two table rectangles overlap), e.g. round an L's corner."""
+    obj = world.object_poses(state)[world.target_index][:2]
+    goal = np.array(world.scene.goal.center, dtype=float)
+    if _in_sight(world, obj, goal):
+        return np.stack([obj, goal])
+    corners = [c for c in corner_waypoints(world.scene.table)
+               if np.linalg.norm(c - obj) > REACHED]
+    nodes = [obj, *corners, goal]
+    return np.stack([nodes[i] for i in _shortest_chain(world, nodes)])
+
+
 def push_direction(world: World, state: np.ndarray) -> np.ndarray:
-    """Unit vector from the target to the goal centre (table frame)."""
-    obj = world.object_poses(state)[world.target_index]
-    to_goal = np.array(world.scene.goal.center) - obj[:2]
-    dist = float(np.linalg.norm(to_goal))
-    return to_goal / dist if dist > 1e-9 else np.array([0.0, 1.0])
+    """Unit vector (2,) from the target to the next point of its route: the goal centre,
+    or the next corner waypoint (table frame)."""
+    route = push_route(world, state)
+    return _unit(route[1] - route[0])
 
 
-def push_path(world: World, state: np.ndarray) -> np.ndarray:
-    """Waypoints (k, 2) of the gripper's push path, from where it is to where it would
-    touch the target sitting on the goal centre (m, table frame)."""
-    grip = world.gripper_pose(state)[:2]
-    obj = world.object_poses(state)[world.target_index]
-    d = push_direction(world, state)
+def _push_leg(world: World, grip: np.ndarray, start: np.ndarray, yaw: float,
+              end: np.ndarray) -> np.ndarray:
+    """Waypoints (k, 2) of one leg: the gripper, from `grip`, pushes the target (centre
+    `start`, yaw in rad) straight to `end`, going round it first unless it is behind it (m)."""
+    d = _unit(end - start)
     side_dir = np.array([-d[1], d[0]])
-    along_ext = object_extent(world, world.target_index, _rotate(d, -obj[2]))
-    side_ext = object_extent(world, world.target_index, _rotate(side_dir, -obj[2]))
+    along_ext = object_extent(world, world.target_index, _rotate(d, -yaw))
+    side_ext = object_extent(world, world.target_index, _rotate(side_dir, -yaw))
     standoff = along_ext + world.scene.gripper.reach
-    goal = np.array(world.scene.goal.center)
-    rel = grip - obj[:2]
+    rel = grip - start
     along, lateral = float(rel @ d), float(rel @ side_dir)
     if along <= -0.5 * standoff and abs(lateral) <= side_ext:
         # behind the target: the paper's straight line, keeping the present offset if the
         # target sits closer (between the fingers) than the contact standoff
-        return np.stack([grip, goal - d * min(standoff, -along)])
-    end = goal - d * standoff
+        return np.stack([grip, end - d * min(standoff, -along)])
+    if along <= -standoff:
+        # behind the contact line but off to one side: straight in behind the target. Going
+        # round it from here stepped out sideways and back, and the first of a few actions
+        # came out near zero, which TAMPC then chose again and again
+        return np.stack([grip, start - d * standoff, end - d * standoff])
     clear = side_ext + world.scene.gripper.palm[0] + CLEARANCE
     side = 1.0 if lateral >= 0 else -1.0
     waypoints = [grip]
     if abs(lateral) < clear:
-        waypoints.append(obj[:2] + side_dir * side * clear + d * max(along, -standoff))
-    waypoints += [obj[:2] + side_dir * side * clear - d * standoff, obj[:2] - d * standoff, end]
+        waypoints.append(start + side_dir * side * clear + d * max(along, -standoff))
+    waypoints += [start + side_dir * side * clear - d * standoff, start - d * standoff,
+                  end - d * standoff]
     return np.stack(waypoints)
+
+
+def push_path(world: World, state: np.ndarray) -> np.ndarray:
+    """Waypoints (k, 2) of the gripper's push path, from where it is to where it would
+    touch the target sitting on the goal centre (m, table frame). It follows the target's
+    route leg by leg; at a corner waypoint it goes round the target to push the next leg."""
+    yaw = float(world.object_poses(state)[world.target_index][2])
+    route = push_route(world, state)
+    path = [world.gripper_pose(state)[:2]]
+    for start, end in zip(route[:-1], route[1:], strict=True):
+        path.extend(_push_leg(world, path[-1], start, yaw, end)[1:])
+    return np.stack(path)
 
 
 def along_path(waypoints: np.ndarray, n: int, dt: float,

@@ -89,9 +89,74 @@ def push_low(seed: int) -> Scene:
     return _push_scene(seed, "push-low", LOW_WIDTH, LOW_GOAL, LOW_RADIUS)
 
 
+#: Fig. 8 (top), the changing environment: push-low's wide table (1.0 x 0.6 m, the object
+#: starting 0.1 m from its lower edge) with push-high's 0.25 m strip leaving its far edge,
+#: and push-high's 4 cm goal 0.15 m before the strip's end. The strip's length beyond the
+#: edge and the goal's depth into it (m) are chosen for the fast-then-slow of Fig. 8: the
+#: push is then ~0.85 m, so Alg. 2's 4-action candidate runs at ~0.43 m/s, which the wide
+#: part tolerates (push-low pushes at ~0.6 m/s) for the ~0.5 m before the strip, while on
+#: the strip the rest (<= 0.45 m) leaves slow candidates (10 actions: <= 0.09 m/s). A goal
+#: 0.5 m deep made the first pushes faster (0.5-0.6 m/s) but TAMPC dropped 2 of seeds 0-9 at
+#: medium uncertainty (0.35 m: none); a shallower goal would leave little slow pushing.
+CHANGING_STRIP_LENGTH, CHANGING_GOAL_DEPTH = 0.5, 0.35
+#: How far (m) the strip reaches into the wide part. chosen: more than twice the safe margin,
+#: so that the two rectangles' safe zones overlap and the safe zone has no gap there.
+CHANGING_OVERLAP = 0.2
+#: Fig. 8 (bottom), the L: a first arm along +y (the 0.6 m table length, the start 0.1 m from
+#: its lower end) and a second arm leaving its far end to the right, both push-high's 0.25 m
+#: strip, with push-high's 4 cm goal 0.15 m before the second arm's end. Its length beyond
+#: the first arm (m) is chosen: 0.45 m gives ~1 m of gripper path with the turn (the 10-action
+#: candidate at ~0.2 m/s, about what push-high's strip tolerates), and Fig. 8's L is wider
+#: than tall. 0.3 m arms (tried, with a 5 cm goal) gave TAMPC the same 5 of 6 successes
+#: (seeds 0-5, medium) with faster pushes up the first arm.
+L_ARM, L_GOAL_FROM_END = 0.45, 0.15
+
+
+def _pushed_object(rng: np.random.Generator) -> tuple[ObjectSpec, GripperSpec]:
+    """The footnote's object near the lower end (as in `_push_scene`, the same draws), and
+    the gripper behind it, facing +y."""
+    start = rng.normal((0.0, -TABLE_LENGTH / 2 + START_FROM_EDGE), START_STD)
+    obj = random_object(rng, "object", (float(start[0]), float(start[1])), target=True)
+    gy = obj.pose[1] - extent_along_y(obj) - GripperSpec(pose=(0.0, 0.0, 0.0)).reach - START_GAP
+    return obj, GripperSpec(pose=(obj.pose[0], float(gy), 0.0))
+
+
+def _union_scene(seed: int, name: str, rects: tuple[Rect, ...], goal: tuple[float, float],
+                 radius: float) -> Scene:
+    obj, gripper = _pushed_object(np.random.default_rng(seed))
+    return Scene(
+        name=f"{name}-{seed}", task="push", table=Table(rects), safe_margin=SAFE_MARGIN,
+        goal=Goal(goal, radius), objects=(obj,), gripper=gripper,
+        meta={"generator": name, "seed": seed},
+    )
+
+
+def push_changing(seed: int) -> Scene:
+    """Changing environment (Fig. 8, top): a 1.0 x 0.6 m wide part narrowing into a 0.25 m
+    strip with a 4 cm goal in it; the object starts in the wide part."""
+    top = TABLE_LENGTH / 2
+    strip_y = (top - CHANGING_OVERLAP, top + CHANGING_STRIP_LENGTH)
+    rects = (Rect((0.0, 0.0), (LOW_WIDTH, TABLE_LENGTH)),
+             Rect((0.0, sum(strip_y) / 2), (HIGH_WIDTH, strip_y[1] - strip_y[0])))
+    return _union_scene(seed, "push-changing", rects, (0.0, top + CHANGING_GOAL_DEPTH),
+                        HIGH_RADIUS)
+
+
+def push_L(seed: int) -> Scene:
+    """L-shaped table (Fig. 8, bottom): up a 0.25 m wide arm, round the corner, along a second
+    arm to the right to a 4 cm goal; the object starts at the lower end of the first arm."""
+    top, half = TABLE_LENGTH / 2, HIGH_WIDTH / 2
+    right = half + L_ARM
+    rects = (Rect((0.0, 0.0), (HIGH_WIDTH, TABLE_LENGTH)),
+             Rect(((right - half) / 2, top - half), (right + half, HIGH_WIDTH)))
+    return _union_scene(seed, "push-L", rects, (right - L_GOAL_FROM_END, top - half), HIGH_RADIUS)
+
+
 GENERATORS: dict[str, Callable[[int], Scene]] = {
     "push-low": push_low,
     "push-high": push_high,
+    "push-changing": push_changing,
+    "push-L": push_L,
 }
 
 
