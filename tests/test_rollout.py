@@ -8,6 +8,7 @@ import numpy as np
 from tamp_planner.actions import straight_line
 from tamp_planner.config import PlannerConfig
 from tamp_planner.rollout import Rollouts, noise_dofs, noise_force_scale, velocity_noise_force
+from tamp_planner.tasks import make_scene
 from tamp_planner.world import World
 
 
@@ -81,3 +82,45 @@ def test_no_noise_while_the_gripper_rests(push_low_world: World) -> None:
     scale = noise_force_scale(push_low_world)
     force = velocity_noise_force(scale, np.zeros((5, 4)), 0.1, np.random.default_rng(0))
     assert np.all(force == 0.0)
+
+
+def test_noise_reach_spares_objects_out_of_the_grippers_reach() -> None:
+    import dataclasses
+
+    from tamp_planner.config import task_config
+
+    scene = make_scene("clutter", 5)
+    cfg = task_config("clutter")
+    assert cfg.physics.noise_reach is not None
+    world = World(scene, cfg.physics)
+    x0 = world.with_poses(world.get_state(), gripper=[0.0, -0.6, 0.0, 0.075])
+    u = np.zeros((4, 10, 4))
+    u[:, :, 0] = 0.2  # 1 m sideways along y = -0.6, out of every object's reach
+    pool = Rollouts(world, 1)
+    _, quiet = pool.sequences(x0, u, np.full(4, 10), cfg.steps_per_action, 0, 0.075,
+                              np.random.default_rng(0))
+    pool.close()
+    moved = np.linalg.norm(world.object_positions(quiet)[:, :, :2]
+                           - world.object_positions(x0)[:, :2], axis=-1)
+    assert moved.max() < 1e-4
+    every = World(scene, dataclasses.replace(cfg.physics, noise_reach=None))
+    pool = Rollouts(every, 1)
+    _, noisy = pool.sequences(x0, u, np.full(4, 10), cfg.steps_per_action, 0, 0.075,
+                              np.random.default_rng(0))
+    pool.close()
+    drift = np.linalg.norm(every.object_positions(noisy)[:, :, :2]
+                           - every.object_positions(x0)[:, :2], axis=-1)
+    assert np.median(drift) > 0.005  # the literal Eq. 11: every object random-walks
+
+
+def test_reach_mask_follows_the_commanded_path() -> None:
+    from tamp_planner.rollout import reach_mask
+
+    world = World(make_scene("clutter", 5))
+    x0 = world.with_poses(world.get_state(), gripper=[0.0, -0.6, 0.0, 0.075])
+    target = np.array(world.scene.target.pose[:2])
+    steps = 200
+    ctrl = np.zeros((1, steps, 4))
+    ctrl[0, :, :2] = (target - [0.0, -0.6]) / (steps * world.model.opt.timestep)
+    near = reach_mask(world, x0[None], ctrl, 0.1)[0, :, world.target_index]
+    assert not near[0] and near[-1]  # far at the start, in reach on arrival

@@ -6,6 +6,7 @@ on localhost; the in-process probe listens and publishes on the same domain.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import signal
@@ -252,3 +253,25 @@ def test_a_planner_node_decides_against_a_replayed_recording(tmp_path: Path, pro
     moving = [m for _, m in probe.messages(ros_io.CMD_VEL) if abs(m.twist.linear.y) > 0.01]
     assert moving, "the planner never commanded a push from the replayed poses"
     assert recorded["n_actions"] >= 1
+
+
+def test_clutter_grasp_over_ros_closes_the_fingers_on_the_target(tmp_path: Path) -> None:
+    scene = make_scene("clutter", 0)
+    lone = dataclasses.replace(scene, objects=(dataclasses.replace(scene.target,
+                                                                   pose=(0.0, 0.0, 0.0)),))
+    path = tmp_path / "lone.yaml"
+    path.write_text(lone.to_yaml())
+    mcap = tmp_path / "grasp.mcap"
+    done = subprocess.run(BRINGUP + ["--robot", "sim", "--scene", str(path), "--task", "clutter",
+                                     "--record", str(mcap), "--domain", "69", "--json"],
+                          capture_output=True, text=True, timeout=240, env=ros_env(69))
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert json.loads(done.stdout.strip().splitlines()[-1])["success"] is True
+    fingers = []  # the bridge moves them only on /tamp/gripper_cmd, so this is end to end
+    with mcap.open("rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _s, _c, _m, decoded in reader.iter_decoded_messages(topics=[ros_io.JOINT_STATES]):
+            fingers.append(decoded.position[list(decoded.name).index("fingers")])
+    assert fingers[0] == pytest.approx(lone.gripper.opening, abs=1e-3)
+    # the fingers closed, and stopped on the target rather than closing on nothing
+    assert 0.5 * lone.target.size[0] < fingers[-1] < lone.gripper.opening - 0.005

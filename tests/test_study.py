@@ -68,3 +68,17 @@ def test_bad_sweep_flags_exit_2(capsys) -> None:
     with pytest.raises(SystemExit) as err:
         main(["sweep", "--levels", "medium,extreme", "--out", "x"])
     assert err.value.code == 2
+
+
+def test_adaptivity_compares_the_first_and_last_third_of_the_actions() -> None:
+    assert study.thirds([0.3, 0.3, 0.2, 0.1, 0.05, 0.05]) == pytest.approx((0.3, 0.05))
+    assert study.thirds([0.4, 0.1, 0.1, 0.1]) == pytest.approx((0.25, 0.1))  # thirds round up
+    rec = {"task": "clutter", "planner": "tampc", "level": "medium", "uncertainty_b": 0.075,
+           "success": True, "total_time_s": 9.0, "n_actions": 3, "planning_time_s": 5.0,
+           "execution_time_s": 4.0}
+    rows = study.summarize([{**rec, "action_speeds": [0.2, 0.1, 0.05]},
+                            {**rec, "action_speeds": [0.4, 0.2, 0.15]},
+                            {**rec, "action_speeds": [0.5], "n_actions": 1}])  # too short
+    assert rows[0]["speed_first_third"] == pytest.approx(0.3)
+    assert rows[0]["speed_last_third"] == pytest.approx(0.1)
+    assert "| 0.30 / 0.10 |" in study.markdown_table(rows)

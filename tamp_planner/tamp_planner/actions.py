@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 
+from .grasp import approach_path
 from .scene import Table
 from .world import NU, World
 
@@ -199,19 +200,36 @@ def facing_yaw(direction: np.ndarray) -> float:
     return math.atan2(-direction[0], direction[1])
 
 
-def _yaw_rate(world: World, state: np.ndarray, duration: float) -> float:
+def task_path(world: World, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The candidates' path for the scene's task: waypoints (k, 2) and the planar unit
+    direction (2,) the gripper should face along it (push: the push; clutter: the target)."""
+    if world.scene.task == "clutter":
+        return approach_path(world, state)
+    return push_path(world, state), push_direction(world, state)
+
+
+def _yaw_rate(world: World, state: np.ndarray, facing: np.ndarray, duration: float) -> float:
+    """Constant yaw rate (rad/s) turning the gripper to face `facing` within duration (s)."""
     yaw = float(world.gripper_pose(state)[2])
-    turn = math.remainder(facing_yaw(push_direction(world, state)) - yaw, math.tau)
+    turn = math.remainder(facing_yaw(facing) - yaw, math.tau)
     return turn / duration
 
 
 def straight_line(world: World, state: np.ndarray, n: int, dt: float) -> np.ndarray:
-    """(n, NU) constant-speed velocities along the push path in n actions of dt, turning
-    the gripper to face the push."""
+    """(n, NU) constant-speed velocities along the task's path in n actions of dt, turning
+    the gripper to face the push (or the target)."""
+    waypoints, facing = task_path(world, state)
     u = np.zeros((n, NU))
-    u[:, :2] = along_path(push_path(world, state), n, dt)
-    u[:, 2] = _yaw_rate(world, state, n * dt)
+    u[:, :2] = along_path(waypoints, n, dt)
+    u[:, 2] = _yaw_rate(world, state, facing, n * dt)
+    u[:, 3] = _opening_rate(world, state, n * dt)
     return u
+
+
+def _opening_rate(world: World, state: np.ndarray, duration: float) -> float:
+    """Finger rate (m/s) that opens the hand fully within duration (s); 0 when open."""
+    g = world.scene.gripper
+    return max(g.max_opening - float(world.gripper_pose(state)[3]), 0.0) / duration
 
 
 def get_action_sequences(world: World, state: np.ndarray, n_min: int, n_max: int,
@@ -225,11 +243,12 @@ def quasi_static_sequence(world: World, state: np.ndarray, speed: float, horizon
                           dt: float) -> np.ndarray:
     """MPC's initial sequence (Sec. 7): the push path at the quasi-static speed, at most
     `horizon` actions; fewer (and a little slower) when the path is shorter."""
-    waypoints = push_path(world, state)
+    waypoints, facing = task_path(world, state)
     length = float(np.linalg.norm(np.diff(waypoints, axis=0), axis=1).sum())
     n_full = max(1, math.ceil(length / (speed * dt)))
     n = int(min(horizon, n_full))
     u = np.zeros((n, NU))
     u[:, :2] = along_path(waypoints, n, dt, speed)
-    u[:, 2] = _yaw_rate(world, state, n_full * dt)
+    u[:, 2] = _yaw_rate(world, state, facing, n_full * dt)
+    u[:, 3] = _opening_rate(world, state, n_full * dt)
     return u

@@ -25,7 +25,7 @@ import mujoco
 import mujoco.rollout
 import numpy as np
 
-from .config import PlannerConfig
+from .config import PlannerConfig, task_config
 from .planners import make_planner
 from .rollout import Rollouts
 from .tasks import make_scene
@@ -52,6 +52,7 @@ WORKLOADS = (
     Workload("tampc", "push-low"), Workload("tampc", "push-low", warm=True),
     Workload("tampc", "push-high"), Workload("tampc", "push-high", warm=True),
     Workload("uampc", "push-high"), Workload("mpc", "push-high"),
+    Workload("tampc", "clutter"),
 )
 
 
@@ -123,7 +124,7 @@ def peak_rss_mb() -> float:
 def run_workload(w: Workload, repeats: int, cfg: PlannerConfig | None = None) -> dict:
     """Every figure of one workload (see the module docstring)."""
     nthread = os.cpu_count() or 1
-    cfg = (cfg or PlannerConfig()).replace(nthread=nthread)
+    cfg = (cfg or task_config(make_scene(w.task, w.seed).task)).replace(nthread=nthread)
     times, steps, calls, world = _decision_runs(w, cfg, repeats)
     times_1 = _decision_runs(w, cfg.replace(nthread=1), repeats)[0]
     mid = int(np.argsort(times)[len(times) // 2])  # the median decision

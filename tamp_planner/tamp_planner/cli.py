@@ -23,7 +23,7 @@ import sys  # noqa: E402
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from .config import TIME_LIMIT_S, UNCERTAINTY_LEVELS, PlannerConfig, parse_uncertainty
+from .config import TIME_LIMIT_S, UNCERTAINTY_LEVELS, parse_uncertainty, task_config
 from .episode import EpisodeResult, run_episode
 from .planners import PLANNERS
 from .scene import Scene, SceneError, load_scene
@@ -230,7 +230,7 @@ def _episode(args: argparse.Namespace) -> int:
     if not args.time_limit > 0:
         print("tamp: error: --time-limit must be > 0", file=sys.stderr)
         return 2
-    result = run_episode(scene, args.planner, args.uncertainty, args.seed, PlannerConfig(),
+    result = run_episode(scene, args.planner, args.uncertainty, args.seed, task_config(scene.task),
                          time_limit_s=args.time_limit, on_action=on_action)
     print(json.dumps(result.to_dict()) if args.json else _summary(result))
     if args.render:

@@ -58,6 +58,13 @@ class PhysicsConfig:
     #: speed of the fingertips (m). chosen: the paper's ||u|| mixes m/s and rad/s; counting
     #: 1 rad/s like 1 m/s let a slow push with a turning gripper shake the object off.
     noise_yaw_radius: float = 0.075
+    #: Objects get the noise only while the gripper's centre is within this distance (m) of
+    #: them (plus their footprint radius); None = every object at every step, as Eq. 11 reads.
+    #: chosen: None for the push tasks (their one object is the pushed one); 0.15 for clutter
+    #: (TASK_DEFAULTS): with every object noisy, untouched objects random-walked off the table
+    #: (10 actions at 0.2 m/s: 4.8 cm median, 45 cm at the 95th percentile), which a real
+    #: object at rest does not do; that was most of TAMPC's clutter failures.
+    noise_reach: float | None = None
     #: Constraint solver iterations. chosen: contacts here are few and simple.
     solver_iterations: int = 30
     #: Gain of the gripper's velocity actuators (N*s/m, N*m*s/rad). chosen: tracks the
@@ -129,8 +136,10 @@ class PlannerConfig:
     nu_linear_min: float = 0.01
     #: Sampling std of the yaw-rate variation (rad/s). chosen.
     nu_yaw: float = 0.2
-    #: Sampling std of the finger velocity variation (m/s), clutter task only. chosen.
-    nu_finger: float = 0.02
+    #: Sampling std of the finger velocity variation (m/s). chosen: 0. The candidates open
+    #: the hand and the episode closes it for the grasp; the approach cost does not depend on
+    #: the fingers, so sampling them (0.02 m/s was tried) only let them drift shut.
+    nu_finger: float = 0.0
     #: MPC's quasi-static pushing speed (m/s) and its horizon in actions (Sec. 7). chosen:
     #: 3 cm/s keeps an object of the footnote's range within the quasi-static regime.
     mpc_speed: float = 0.03
@@ -202,3 +211,20 @@ def config_from_overrides(overrides: dict[str, object]) -> PlannerConfig:
             raise ValueError(f"unknown planner setting {key!r}")
         {"": top, "weights": weights, "physics": physics}[group][name] = value
     return PlannerConfig(weights=CostWeights(**weights), physics=PhysicsConfig(**physics), **top)
+
+
+#: Per-task changes to the defaults, by scene task, in the flat names of
+#: `config_from_overrides`. chosen for clutter: a clutter physics step costs 6-10x a push
+#: step (up to 8 objects, ~30 contacts), and with the push settings a decision took 5-20 s
+#: on 2 cores. A 10 ms step halves that; against a 1 ms reference its planning error on
+#: clutter pushes is of the same order as 5 ms's (tests/test_physics_accuracy.py): many
+#: contacts make the outcome chaotic at any step. I_max 3 halves it again.
+TASK_DEFAULTS: dict[str, dict[str, object]] = {
+    "clutter": {"physics.timestep": 0.01, "physics.noise_reach": 0.15, "i_max": 3},
+}
+
+
+def task_config(task: str, **overrides: object) -> PlannerConfig:
+    """The default PlannerConfig of a scene task (push, clutter), with flat overrides on top
+    (`nthread=2`, `physics.timestep=0.005`, ...)."""
+    return config_from_overrides({**TASK_DEFAULTS.get(task, {}), **overrides})

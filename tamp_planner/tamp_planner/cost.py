@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import CostWeights
+from .grasp import grasp_terminal
 from .world import World
 
 #: Cap on d_P (m) inside the exponential, so a dropped object's cost stays finite. chosen:
@@ -64,9 +65,12 @@ def push_terminal(world: World, states: np.ndarray) -> np.ndarray:
 
 
 def terminal_cost(world: World, states: np.ndarray, w: CostWeights) -> np.ndarray:
-    """The task's terminal cost L_f (unweighted) for states (..., nstate)."""
+    """The task's terminal cost L_f (unweighted by w_f) for states (..., nstate): the push
+    goal's, or the grasp's d_T^2 + w_phi*phi_T^2."""
     if world.scene.task == "push":
         return push_terminal(world, states)
+    if world.scene.task == "clutter":
+        return grasp_terminal(world, states, w.w_phi)
     raise ValueError(f"no terminal cost for task {world.scene.task!r}")
 
 

@@ -40,14 +40,14 @@ from visualization_msgs.msg import MarkerArray
 
 from . import ros_io
 from .config import (
+    TASK_DEFAULTS,
     TIME_LIMIT_S,
-    CostWeights,
-    PhysicsConfig,
     PlannerConfig,
     config_from_overrides,
     parse_uncertainty,
 )
-from .episode import FALL_DEPTH, goal_distance
+from .episode import FALL_DEPTH, grasp_verdict, ready
+from .grasp import close_action, close_duration
 from .observer import Observer, Sample
 from .planners import PLANNERS, Decision, make_planner
 from .ros_markers import plan_markers, status_msg
@@ -61,11 +61,12 @@ class ParameterError(ValueError):
     """A node parameter is unknown or invalid."""
 
 
-def _config_defaults() -> dict[str, object]:
-    """Flat name -> default of every planner setting (nthread: 0 = every core)."""
+def _config_defaults(cfg: PlannerConfig | None = None) -> dict[str, object]:
+    """Flat name -> value of every planner setting of cfg (default: the push defaults;
+    nthread: 0 = every core)."""
+    cfg = cfg or PlannerConfig()
     out: dict[str, object] = {}
-    for prefix, obj in (("", PlannerConfig()), ("weights.", CostWeights()),
-                        ("physics.", PhysicsConfig())):
+    for prefix, obj in (("", cfg), ("weights.", cfg.weights), ("physics.", cfg.physics)):
         for f in dataclasses.fields(obj):
             if f.name in ("weights", "physics"):
                 continue
@@ -147,22 +148,24 @@ class PlannerNode(Node):
     # --- parameters ------------------------------------------------------------------------
     def _read_parameters(self) -> dict:
         """Declare, read and validate every parameter; raise ParameterError on a bad one."""
-        defaults = {**NODE_DEFAULTS, **_config_defaults()}
-        unknown = set(self._parameter_overrides) - set(defaults) - {"use_sim_time"}
+        unknown = (set(self._parameter_overrides) - set(NODE_DEFAULTS)
+                   - set(_config_defaults()) - {"use_sim_time"})
         if unknown:
             raise ParameterError(f"unknown parameter {sorted(unknown)[0]!r}")
-        values = {name: _coerce(name, self.declare_parameter(
-            name, default, ParameterDescriptor(dynamic_typing=True)).value, default)
-            for name, default in defaults.items()}
+        scene_file = self._declare("scene_file", "")
+        if not scene_file:
+            raise ParameterError("parameter 'scene_file' is required")
+        try:
+            scene = load_scene(scene_file)
+        except (SceneError, OSError) as exc:
+            raise ParameterError(f"parameter 'scene_file' {scene_file}: {exc}") from None
+        # the planner settings default to the scene task's (tamp_planner.config.TASK_DEFAULTS)
+        defaults = {**NODE_DEFAULTS, **_config_defaults(config_from_overrides(
+            TASK_DEFAULTS.get(scene.task, {})))}
+        values = {name: self._declare(name, default) for name, default in defaults.items()}
         if values["planner"] not in PLANNERS:
             raise ParameterError(f"parameter 'planner' must be one of {', '.join(PLANNERS)}, "
                                  f"got {values['planner']!r}")
-        if not values["scene_file"]:
-            raise ParameterError("parameter 'scene_file' is required")
-        try:
-            scene = load_scene(values["scene_file"])
-        except (SceneError, OSError) as exc:
-            raise ParameterError(f"parameter 'scene_file' {values['scene_file']}: {exc}") from None
         overrides = {k: values[k] for k in _config_defaults()}
         overrides["nthread"] = overrides["nthread"] or None
         try:
@@ -176,6 +179,12 @@ class PlannerNode(Node):
         if values["command_rate_hz"] < 50.0:
             raise ParameterError("parameter 'command_rate_hz' must be >= 50")
         return {**values, "scene": scene, "cfg": cfg, "b": b}
+
+    def _declare(self, name: str, default: object) -> object:
+        """Declare a parameter (once) and return its value in the type of its default."""
+        if not self.has_parameter(name):
+            self.declare_parameter(name, default, ParameterDescriptor(dynamic_typing=True))
+        return _coerce(name, self.get_parameter(name).value, default)
 
     # --- inputs ----------------------------------------------------------------------------
     def _now(self) -> float:
@@ -242,15 +251,34 @@ class PlannerNode(Node):
         heights = np.array([self.observer.latest(n).z for n in names])
         return state, heights
 
-    def _judge(self, state: np.ndarray, heights: np.ndarray) -> str | None:
-        """'success', 'dropped' or None (carry on)."""
+    def _dropped(self, state: np.ndarray, heights: np.ndarray) -> bool:
+        """An object's observed centre is off the table top, or it fell."""
         xy = self.world.object_poses(state)[:, :2]
-        if np.any(self.scene.table.distance_outside(xy) > 0) or np.any(
-                heights < self.world.rest_z - FALL_DEPTH):
+        return bool(np.any(self.scene.table.distance_outside(xy) > 0) or np.any(
+            heights < self.world.rest_z - FALL_DEPTH))
+
+    def _judge(self, state: np.ndarray, heights: np.ndarray) -> str | None:
+        """'success', 'dropped', 'grasp_missed' or None (carry on). A clutter target resting
+        in the hand is grasped first, and judged by the fingers' opening."""
+        if self._dropped(state, heights):
             return "dropped"
-        if goal_distance(self.world, state) == 0.0:
-            return "success"
-        return None
+        if not ready(self.world, state):
+            return None
+        if self.scene.task == "clutter":
+            state, heights = self._grasp()
+            if self._dropped(state, heights):
+                return "dropped"
+        return grasp_verdict(self.world, state)
+
+    def _grasp(self) -> tuple[np.ndarray, np.ndarray]:
+        """Close the fingers (arm still), wait for rest, and observe again."""
+        speed = self.cfg.max_finger_speed
+        self._set_status(reason="grasping")
+        self._set_command(close_action(speed))
+        self._sleep(close_duration(self.world, speed))
+        self._set_command(np.zeros(4))
+        self._wait_ready()
+        return self._observed_state()
 
     def _execute(self, decision: Decision) -> None:
         """Stream the action for dt (node clock), then zero; abort on a motion-capture fault.

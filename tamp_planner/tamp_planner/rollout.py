@@ -4,7 +4,7 @@ Noise model (Eq. 10-11): at every physics step, Gaussian noise mu ~ N(0, beta(u)
 added to the planar velocities of the robot (x, y, yaw, fingers) and of every object
 (x, y, yaw), with beta(u) = b*||u||, u the robot's velocity command.
 
-Two readings are made explicit here:
+Readings made explicit here:
 
 * ||u|| weighs the yaw rate by `PhysicsConfig.noise_yaw_radius` (the fingertips' speed),
   so that all four inputs are speeds in m/s.
@@ -19,6 +19,9 @@ Two readings are made explicit here:
   the step, also under the implicit integrator with velocity actuators: perturbing qvel
   by mu before a step and applying M*mu/h during it both change the next velocity by
   mu*M/(M + h*kv). tests/test_rollout.py checks this equivalence on a free body.
+* Reach (`PhysicsConfig.noise_reach`, clutter only). Objects get the noise only at steps
+  where the gripper's centre is within the reach of them, judged on the commanded path
+  and the objects' start positions; objects out of reach stay put as real ones do.
 """
 
 from __future__ import annotations
@@ -65,6 +68,24 @@ def velocity_noise_force(scale: np.ndarray, ctrl: np.ndarray, b: float,
     speed = command_speed(ctrl, yaw_radius)
     std = np.sqrt(b * speed) * scale
     return std * rng.standard_normal(ctrl.shape[:-1] + scale.shape)
+
+
+def reach_mask(world: World, x0: np.ndarray, ctrl: np.ndarray, reach: float) -> np.ndarray:
+    """(B, T, D) which objects are within `reach` (m, plus their footprint radius) of the
+    gripper's centre at each step, the gripper's path integrated from the commands and the
+    objects where they start. x0: (B, nstate); ctrl: (B, T, NU) per-step commands."""
+    h = world.model.opt.timestep
+    path = world.gripper_pose(x0)[:, None, :2] + np.cumsum(ctrl[..., :2], axis=1) * h
+    objects = world.object_positions(x0)[:, None, :, :2]  # (B, 1, D, 2)
+    radius = np.array([o.footprint_radius for o in world.scene.objects])
+    return np.linalg.norm(path[:, :, None, :] - objects, axis=-1) < reach + radius
+
+
+def gate_object_noise(world: World, force: np.ndarray, near: np.ndarray) -> np.ndarray:
+    """Zero the noise forces (..., nv) on the dofs of objects not `near` (..., D)."""
+    for i, dof in enumerate(world.index.obj_dof):
+        force[..., dof + np.array([0, 1, 5])] *= near[..., i: i + 1]
+    return force
 
 
 def per_step(controls: np.ndarray, steps_per_action: int, extra_steps: int) -> np.ndarray:
@@ -115,6 +136,10 @@ class Rollouts:
                 raise ValueError("a noisy rollout (b > 0) needs an rng")
             force = velocity_noise_force(self._scale, ctrl, b, rng,
                                          self.world.physics.noise_yaw_radius)
+            reach = self.world.physics.noise_reach
+            if reach is not None:
+                force = gate_object_noise(self.world, force,
+                                          reach_mask(self.world, x0, ctrl, reach))
             ctrl = np.ascontiguousarray(np.concatenate([ctrl, force], axis=-1))
             spec = _NOISY_SPEC
         if self.calls is not None:
@@ -195,12 +220,21 @@ def step_world(world: World, ctrl: np.ndarray, b: float, rng: np.random.Generato
     scale = noise_force_scale(world) if scale is None else scale
     m, d = world.model, world.data
     d.ctrl[:] = ctrl
+    reach = world.physics.noise_reach
     for _ in range(nsteps):
-        d.qfrc_applied[:] = velocity_noise_force(
-            scale, np.asarray(ctrl), b, rng, world.physics.noise_yaw_radius) if b else 0.0
+        if b:
+            force = velocity_noise_force(scale, np.asarray(ctrl), b, rng,
+                                         world.physics.noise_yaw_radius)
+            if reach is not None:
+                now = world.get_state()[None]
+                force = gate_object_noise(world, force, reach_mask(world, now, np.zeros(
+                    (1, 1, NU)), reach)[0, 0])
+            d.qfrc_applied[:] = force
+        else:
+            d.qfrc_applied[:] = 0.0
         mujoco.mj_step(m, d)
     d.qfrc_applied[:] = 0.0
 
 
-__all__ = ["Rollouts", "command_speed", "noise_dofs", "noise_force_scale", "per_step", "step_world",
-           "velocity_noise_force", "STATE_SPEC"]
+__all__ = ["Rollouts", "command_speed", "gate_object_noise", "noise_dofs", "noise_force_scale",
+           "per_step", "reach_mask", "step_world", "velocity_noise_force", "STATE_SPEC"]

@@ -52,12 +52,12 @@ def plan_markers(world: World, state: np.ndarray, decision: Decision, cfg: Plann
                  stamp) -> MarkerArray:
     """The /tamp/plan markers of one decision made from `state`."""
     out = MarkerArray()
-    goal = _marker("goal", 0, Marker.CYLINDER, stamp, _RED)
-    goal.pose.position.x, goal.pose.position.y = map(float, world.scene.goal.center)
-    d = 2 * world.scene.goal.radius
-    goal.scale.x = goal.scale.y = d
-    goal.scale.z = 0.002
-    out.markers.append(goal)
+    if world.scene.goal is not None:  # push tasks; a clutter target is marked by its body
+        goal = _marker("goal", 0, Marker.CYLINDER, stamp, _RED)
+        goal.pose.position.x, goal.pose.position.y = map(float, world.scene.goal.center)
+        goal.scale.x = goal.scale.y = 2 * world.scene.goal.radius
+        goal.scale.z = 0.002
+        out.markers.append(goal)
     opt = decision.candidates
     for i, n in enumerate(opt.lengths):
         color = _GREEN if i == decision.chosen else _GREY

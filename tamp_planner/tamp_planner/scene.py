@@ -12,7 +12,7 @@ A scene file looks like::
       rects:                    # the table top as a union of rectangles (full sizes)
         - {center: [0.0, 0.0], size: [0.24, 0.6]}
     safe_margin: 0.05           # the safe zone is the table shrunk by this much
-    goal: {center: [0.0, 0.15], radius: 0.04}
+    goal: {center: [0.0, 0.15], radius: 0.04}   # push only; a clutter scene has none
     objects:
       - {name: box0, shape: box, size: [0.06, 0.06, 0.04], mass: 0.5, friction: 0.4,
          pose: [0.0, -0.2, 0.0], target: true}
@@ -132,13 +132,14 @@ class GripperSpec:
 
 @dataclass(frozen=True)
 class Scene:
-    """A whole scene; see the module docstring for the YAML form."""
+    """A whole scene; see the module docstring for the YAML form. `goal` is None for the
+    clutter task (its target is grasped, not pushed to a region)."""
 
     name: str
     task: str
     table: Table
     safe_margin: float
-    goal: Goal
+    goal: Goal | None
     objects: tuple[ObjectSpec, ...]
     gripper: GripperSpec
     meta: dict[str, Any] = field(default_factory=dict)
@@ -168,7 +169,7 @@ class Scene:
 
 def _lists(x: Any) -> Any:
     if isinstance(x, dict):
-        return {k: _lists(v) for k, v in x.items() if v is not None or k != "rgba"}
+        return {k: _lists(v) for k, v in x.items() if v is not None or k not in ("rgba", "goal")}
     if isinstance(x, (list, tuple)):
         return [_lists(v) for v in x]
     if isinstance(x, float):
@@ -267,20 +268,30 @@ def _parse_gripper(d: Any) -> GripperSpec:
     return g
 
 
+def _parse_goal(d: Any, task: str) -> Goal | None:
+    if task == "clutter":
+        if d is not None:
+            raise SceneError("goal", "a clutter scene has no goal region (the target is grasped)")
+        return None
+    if d is None:
+        raise SceneError("goal", "is missing")
+    d = _mapping(d, "goal", ["center", "radius"])
+    return Goal(_vector(d["center"], "goal.center", 2),
+                _number(d["radius"], "goal.radius", positive=True))
+
+
 def scene_from_dict(d: Any) -> Scene:
     """Validate a plain dict (as loaded from YAML) and build a Scene.
 
     Raises SceneError whose message begins with the bad field, e.g. `objects[0].mass`.
     """
-    d = _mapping(d, "", ["task", "table", "goal", "objects", "gripper"],
-                 ["name", "safe_margin", "meta"])
+    d = _mapping(d, "", ["task", "table", "objects", "gripper"],
+                 ["name", "safe_margin", "meta", "goal"])
     task = d["task"]
     if task not in TASKS:
         raise SceneError("task", f"must be one of {', '.join(TASKS)}, got {task!r}")
     table = _parse_table(d["table"])
-    goal_d = _mapping(d["goal"], "goal", ["center", "radius"])
-    goal = Goal(_vector(goal_d["center"], "goal.center", 2),
-                _number(goal_d["radius"], "goal.radius", positive=True))
+    goal = _parse_goal(d.get("goal"), task)
     objs = d["objects"]
     if not isinstance(objs, list) or not objs:
         raise SceneError("objects", "must be a non-empty list")

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from .config import PlannerConfig, parse_uncertainty
+from .config import PlannerConfig, parse_uncertainty, task_config
 from .episode import run_episode
 from .tasks import make_scene
 
@@ -72,13 +72,14 @@ def run_job(job: Job, nthread: int | None = None,
     """Run one episode on `nthread` planning threads; the record holds every
     `tamp episode --json` field plus the level, the scene seed and the configuration hash.
     If `states` is a list, the state (nstate,) after each action is appended to it."""
-    cfg = PlannerConfig(nthread=nthread)
+    scene = make_scene(job.task, job.seed)
+    cfg = task_config(scene.task, nthread=nthread)
 
     def on_action(_i: int, _decision: object, state: np.ndarray) -> None:
         if states is not None:
             states.append(np.array(state))
 
-    result = run_episode(make_scene(job.task, job.seed), job.planner,
+    result = run_episode(scene, job.planner,
                          parse_uncertainty(job.level), job.seed, cfg, on_action=on_action)
     record = result.to_dict()
     record.update(level=job.level, scene_seed=job.seed, config_hash=config_hash(cfg))
@@ -239,15 +240,34 @@ def _ci95(values: np.ndarray) -> float:
     return float(1.96 * values.std(ddof=1) / math.sqrt(len(values))) if len(values) > 1 else 0.0
 
 
+def thirds(speeds: list[float]) -> tuple[float, float]:
+    """Mean action speed (m/s) over the first and over the last third (rounded up) of an
+    episode's actions: the adaptivity of Sec. 8.2 (fast first, slow near the target)."""
+    k = math.ceil(len(speeds) / 3)
+    return float(np.mean(speeds[:k])), float(np.mean(speeds[-k:]))
+
+
+def _mean_thirds(rs: list[dict]) -> tuple[float, float]:
+    """`thirds` averaged over the episodes of 3 actions or more (nan if there are none)."""
+    pairs = [thirds(r["action_speeds"]) for r in rs if len(r["action_speeds"]) >= 3]
+    if not pairs:
+        return math.nan, math.nan
+    first, last = np.mean(pairs, axis=0)
+    return float(first), float(last)
+
+
 def summarize(records: list[dict]) -> list[dict]:
-    """Per (task, planner, level): episodes, success rate, mean times with 95% CI, actions."""
+    """Per (task, planner, level), in order of task, planner and uncertainty: episodes,
+    success rate, mean times with 95% CI, actions, speeds."""
     groups: dict[tuple[str, str, str], list[dict]] = {}
     for r in records:
         groups.setdefault((r["task"], r["planner"], r["level"]), []).append(r)
     rows = []
-    for (task, planner, level), rs in sorted(groups.items()):
+    order = sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1], kv[1][0]["uncertainty_b"]))
+    for (task, planner, level), rs in order:
         total = np.array([r["total_time_s"] for r in rs])
         speeds = [s for r in rs for s in r["action_speeds"]]
+        first, last = _mean_thirds(rs)
         rows.append({
             "task": task, "planner": planner, "level": level,
             "uncertainty_b": rs[0]["uncertainty_b"], "episodes": len(rs),
@@ -255,6 +275,7 @@ def summarize(records: list[dict]) -> list[dict]:
             "mean_total_time_s": float(total.mean()), "total_time_ci95_s": _ci95(total),
             "mean_actions": float(np.mean([r["n_actions"] for r in rs])),
             "mean_action_speed": float(np.mean(speeds)) if speeds else 0.0,
+            "speed_first_third": first, "speed_last_third": last,
             "mean_planning_time_s": float(np.mean([r["planning_time_s"] for r in rs])),
             "mean_execution_time_s": float(np.mean([r["execution_time_s"] for r in rs])),
         })
@@ -274,13 +295,15 @@ def write_summary(rows: list[dict], path: Path) -> None:
 def markdown_table(rows: list[dict]) -> str:
     """The summary as a Markdown table."""
     head = ("| task | level (b) | planner | episodes | success | mean actions | "
-            "mean speed (m/s) | total time (s, ±95% CI) | planning (s) |")
-    lines = [head, "|" + "---|" * 9]
+            "mean speed (m/s) | speed first/last third (m/s) | total time (s, ±95% CI) | "
+            "planning (s) |")
+    lines = [head, "|" + "---|" * 10]
     for r in rows:
         lines.append(
             f"| {r['task']} | {r['level']} ({r['uncertainty_b']:g}) | {r['planner']} | "
             f"{r['episodes']} | {100 * r['success_rate']:.0f}% | {r['mean_actions']:.1f} | "
-            f"{r['mean_action_speed']:.2f} | {r['mean_total_time_s']:.1f} ± "
+            f"{r['mean_action_speed']:.2f} | {r['speed_first_third']:.2f} / "
+            f"{r['speed_last_third']:.2f} | {r['mean_total_time_s']:.1f} ± "
             f"{r['total_time_ci95_s']:.1f} | {r['mean_planning_time_s']:.1f} |")
     return "\n".join(lines)
 

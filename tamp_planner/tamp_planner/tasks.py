@@ -152,11 +152,120 @@ def push_L(seed: int) -> Scene:
     return _union_scene(seed, "push-L", rects, (right - L_GOAL_FROM_END, top - half), HIGH_RADIUS)
 
 
+#: Clutter (Sec. 8.2): table (full x, y size, m), objects per scene (D, inclusive), the
+#: gripper's start. chosen: room for 8 objects with the gripper starting clear of them.
+CLUTTER_TABLE = (0.8, 0.8)
+CLUTTER_OBJECTS = (3, 8)
+CLUTTER_START = (0.0, -0.33, 0.0)
+#: The clutter gripper opens 0.15 m (2 x 0.075), a little more than a Robotiq 2F-140, with
+#: 8 cm fingers, so that every target fits. chosen.
+CLUTTER_GRIPPER = GripperSpec(pose=CLUTTER_START, opening=0.075, max_opening=0.075,
+                              palm=(0.095, 0.015, 0.02), finger=(0.008, 0.04, 0.02))
+#: The target's half-width across the hand is capped so that it fits the open hand with
+#: 1.5 cm either side (footnote ranges otherwise). chosen.
+TARGET_MAX_HALF_WIDTH = 0.06
+#: Where the target goes (m): centre region, or within EDGE_BAND of the safe zone's side or
+#: far boundary with probability NEAR_EDGE ("near an edge in some scenes"). chosen.
+TARGET_X, TARGET_Y = (-0.2, 0.2), (0.0, 0.22)
+NEAR_EDGE, EDGE_BAND = 0.5, 0.03
+#: 1-2 obstacles go between the gripper and the target, at this fraction of the way, off
+#: the straight line by this much (m) either side, so that a finger or the palm's corner
+#: meets them; the rest anywhere. chosen.
+IN_WAY_FRACTION, IN_WAY_OFFSET = (0.35, 0.75), (0.06, 0.12)
+#: Obstacles' centres keep this much (m) more than the safe margin from the edges. chosen:
+#: the noise of Eq. 11 moves every object while the gripper moves, touched or not (10
+#: actions at 0.1 m/s drift an untouched object 1.6 cm median, 4.6 cm at the 95th
+#: percentile), so obstacles on the safe zone's border drifted off the table.
+OBSTACLE_INSET = 0.05
+#: Clearance (m) between footprints, and around the gripper's start. chosen.
+CLEARANCE, GRIPPER_CLEARANCE = 0.01, 0.13
+PLACEMENT_TRIES = 200
+
+
+def _graspable_object(rng: np.random.Generator, name: str, xy: tuple[float, float]) -> ObjectSpec:
+    """A target from the footnote ranges that fits the hand (redrawn until it does)."""
+    while True:
+        obj = random_object(rng, name, xy, target=True)
+        half_width = obj.size[0] if obj.shape == "cylinder" else max(obj.size[:2])
+        if half_width <= TARGET_MAX_HALF_WIDTH:
+            return obj
+
+
+def _target_xy(rng: np.random.Generator, half: tuple[float, float]) -> tuple[float, float]:
+    """The target's centre: centre region, or near a side or the far safe-zone boundary."""
+    x, y = rng.uniform(*TARGET_X), rng.uniform(*TARGET_Y)
+    if rng.random() < NEAR_EDGE:
+        inset = rng.uniform(0.0, EDGE_BAND)
+        side = rng.integers(3)  # left, right, far
+        if side < 2:
+            x = (1.0 if side else -1.0) * (half[0] - SAFE_MARGIN - inset)
+        else:
+            y = half[1] - SAFE_MARGIN - inset
+    return float(x), float(y)
+
+
+def _free(obj: ObjectSpec, placed: list[ObjectSpec], half: tuple[float, float]) -> bool:
+    """Inside the safe zone (obstacles: OBSTACLE_INSET further in), clear of the other
+    footprints and of the gripper's start."""
+    x, y, _ = obj.pose
+    inset = SAFE_MARGIN + (0.0 if obj.target else OBSTACLE_INSET)
+    if abs(x) > half[0] - inset or abs(y) > half[1] - inset:
+        return False
+    if math.hypot(x - CLUTTER_START[0], y - CLUTTER_START[1]) < obj.footprint_radius + \
+            GRIPPER_CLEARANCE:
+        return False
+    return all(math.hypot(x - o.pose[0], y - o.pose[1])
+               >= obj.footprint_radius + o.footprint_radius + CLEARANCE for o in placed)
+
+
+def _obstacle_xy(rng: np.random.Generator, index: int, in_way: int,
+                 target: ObjectSpec, half: tuple[float, float]) -> tuple[float, float]:
+    """A candidate obstacle centre: on the way to the target for the first `in_way`."""
+    if index < in_way:
+        start = np.array(CLUTTER_START[:2]) + np.array([0.0, CLUTTER_GRIPPER.reach])
+        to = np.array(target.pose[:2]) - start
+        side = np.array([-to[1], to[0]]) / max(float(np.linalg.norm(to)), 1e-9)
+        offset = rng.uniform(*IN_WAY_OFFSET) * rng.choice((-1.0, 1.0))
+        p = start + rng.uniform(*IN_WAY_FRACTION) * to + offset * side
+        return float(p[0]), float(p[1])
+    lim = np.array(half) - SAFE_MARGIN - OBSTACLE_INSET
+    return float(rng.uniform(-lim[0], lim[0])), float(rng.uniform(-lim[1], lim[1]))
+
+
+def clutter(seed: int) -> Scene:
+    """Grasping in clutter (Fig. 6): D = 3-8 boxes and cylinders without overlap on a
+    0.8 x 0.8 m table, one of them the target (green), 1-2 of the others in its way; in
+    about half the scenes the target sits near an edge."""
+    rng = np.random.default_rng(seed)
+    half = (CLUTTER_TABLE[0] / 2, CLUTTER_TABLE[1] / 2)
+    n_objects = int(rng.integers(CLUTTER_OBJECTS[0], CLUTTER_OBJECTS[1] + 1))
+    while True:
+        target = _graspable_object(rng, "target", _target_xy(rng, half))
+        if _free(target, [], half):
+            break
+    placed = [target]
+    in_way = int(rng.integers(1, 3))
+    for i in range(n_objects - 1):
+        for _ in range(PLACEMENT_TRIES):
+            obj = random_object(rng, f"obstacle{i}", _obstacle_xy(rng, i, in_way, target, half),
+                                target=False)
+            if _free(obj, placed, half):
+                placed.append(obj)
+                break
+    return Scene(
+        name=f"clutter-{seed}", task="clutter",
+        table=Table((Rect((0.0, 0.0), CLUTTER_TABLE),)), safe_margin=SAFE_MARGIN, goal=None,
+        objects=tuple(placed), gripper=CLUTTER_GRIPPER,
+        meta={"generator": "clutter", "seed": seed, "objects_drawn": n_objects},
+    )
+
+
 GENERATORS: dict[str, Callable[[int], Scene]] = {
     "push-low": push_low,
     "push-high": push_high,
     "push-changing": push_changing,
     "push-L": push_L,
+    "clutter": clutter,
 }
 
 

@@ -59,9 +59,11 @@ def _add_gripper(spec: mujoco.MjSpec, scene: Scene, physics: PhysicsConfig) -> N
                          range=[0.0, g.max_opening], armature=0.01, damping=10.0)
         finger.add_geom(name=f"finger_{side}_geom", size=list(g.finger), mass=0.1, **common)
     # the right finger follows the left through an equality; damping keeps it from ringing
-    spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, objtype=mujoco.mjtObj.mjOBJ_JOINT,
-                      name1="finger_right_joint", name2="finger_left_joint",
-                      data=[0, 1, 0, 0, 0] + [0] * 7)
+    # (stiff: at the default 0.02 s a squeezed target pushed the right finger 17 mm wide)
+    eq = spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, objtype=mujoco.mjtObj.mjOBJ_JOINT,
+                           name1="finger_right_joint", name2="finger_left_joint",
+                           data=[0, 1, 0, 0, 0] + [0] * 7)
+    eq.solref = [max(0.01, 2 * physics.timestep), 1.0]
     for joint in ("gripper_x", "gripper_y", "gripper_yaw", "finger_left_joint"):
         act = spec.add_actuator(name=f"v_{joint}", target=joint,
                                 trntype=mujoco.mjtTrn.mjTRN_JOINT)
@@ -70,7 +72,8 @@ def _add_gripper(spec: mujoco.MjSpec, scene: Scene, physics: PhysicsConfig) -> N
 
 
 def build_spec(scene: Scene, physics: PhysicsConfig) -> mujoco.MjSpec:
-    """The MjSpec of a scene: table rectangles, free objects, planar gripper, goal marker."""
+    """The MjSpec of a scene: table rectangles, free objects, planar gripper, goal marker
+    (push tasks)."""
     spec = mujoco.MjSpec()
     spec.modelname = scene.name
     spec.option.timestep = physics.timestep
@@ -85,10 +88,11 @@ def build_spec(scene: Scene, physics: PhysicsConfig) -> mujoco.MjSpec:
             friction=[physics.table_friction, 0.005, 0.0001], rgba=[0.75, 0.7, 0.6, 1],
             contype=_TABLE, conaffinity=_OBJECT,
         )
-    gx, gy = scene.goal.center
-    spec.worldbody.add_geom(name="goal", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                            size=[scene.goal.radius, 0.0005, 0], pos=[gx, gy, 0.0005],
-                            rgba=[0.9, 0.1, 0.1, 0.35], contype=0, conaffinity=0, group=2)
+    if scene.goal is not None:
+        gx, gy = scene.goal.center
+        spec.worldbody.add_geom(name="goal", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                                size=[scene.goal.radius, 0.0005, 0], pos=[gx, gy, 0.0005],
+                                rgba=[0.9, 0.1, 0.1, 0.35], contype=0, conaffinity=0, group=2)
     for obj in scene.objects:
         _add_object(spec, obj, obj.target and scene.task == "clutter")
     _add_gripper(spec, scene, physics)

@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from tamp_planner.commands import clamp_planar
+from tamp_planner.config import task_config
 from tamp_planner.rollout import noise_force_scale, step_world
 from tamp_planner.scene import Scene
 from tamp_planner.world import NU, World
@@ -197,7 +198,7 @@ class ExecutionWorld:
     at a time with the velocity noise of slope b, the gripper kept inside the workspace."""
 
     def __init__(self, scene: Scene, b: float, seed: int, workspace_margin: float) -> None:
-        self.world = World(scene)
+        self.world = World(scene, task_config(scene.task).physics)  # the planner's physics
         self.b = b
         physics_seed, pose_seed = np.random.SeedSequence(seed).spawn(2)
         self.rng = np.random.default_rng(physics_seed)
