@@ -275,3 +275,16 @@ def test_clutter_grasp_over_ros_closes_the_fingers_on_the_target(tmp_path: Path)
     assert fingers[0] == pytest.approx(lone.gripper.opening, abs=1e-3)
     # the fingers closed, and stopped on the target rather than closing on nothing
     assert 0.5 * lone.target.size[0] < fingers[-1] < lone.gripper.opening - 0.005
+
+
+@pytest.mark.parametrize("task", ["push", "clutter"])
+def test_the_planner_nodes_parameter_defaults_are_the_tasks_config(task: str) -> None:
+    from tamp_planner.config import task_config
+    from tamp_planner.planner_node import _config_defaults, config_from_values
+
+    expected = task_config(task)
+    values = _config_defaults(expected)
+    assert config_from_values(values) == expected  # None settings survive as 0
+    assert (values["physics.noise_reach"] == 0.0) == (expected.physics.noise_reach is None)
+    with pytest.raises(ValueError, match="physics.noise_reach"):
+        config_from_values({**values, "physics.noise_reach": -1.0})

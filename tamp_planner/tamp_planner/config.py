@@ -168,10 +168,12 @@ class PlannerConfig:
             "mpc_speed": self.mpc_speed > 0,
             "mpc_horizon": self.mpc_horizon >= 1,
             "max_linear_speed": self.max_linear_speed > 0,
+            "physics.noise_reach": self.physics.noise_reach is None or self.physics.noise_reach > 0,
         }
         bad = [name for name, ok in checks.items() if not ok]
         if bad:
-            raise ValueError(f"invalid planner setting {bad[0]}={getattr(self, bad[0])!r}")
+            value = getattr(self.physics if "." in bad[0] else self, bad[0].split(".")[-1])
+            raise ValueError(f"invalid planner setting {bad[0]}={value!r}")
         steps = self.dt / self.physics.timestep
         if abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
             raise ValueError(

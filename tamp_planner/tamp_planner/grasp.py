@@ -10,7 +10,7 @@ at the hand point (for a target ahead of the hand the two differ by a few degree
 
 L_f is zero once the target is within HAND_TOLERANCE of the hand point and ANGLE_TOLERANCE
 of straight ahead, as the push cost is zero inside the goal circle: a resting target
-cannot reach the hand point exactly (the palm stops it 0-2 cm short), and with a zero
+cannot reach the hand point exactly (the palm keeps it 0-2 cm beyond), and with a zero
 the optimizer can stop early at C_thresh.
 
 The grasp itself is not planned: once the target rests in the hand region, the episode

@@ -61,9 +61,13 @@ class ParameterError(ValueError):
     """A node parameter is unknown or invalid."""
 
 
+#: Settings whose None has no ROS parameter value; 0 stands for it (every core, every object).
+_NONE_AS_ZERO = {"nthread": 0, "physics.noise_reach": 0.0}
+
+
 def _config_defaults(cfg: PlannerConfig | None = None) -> dict[str, object]:
     """Flat name -> value of every planner setting of cfg (default: the push defaults;
-    nthread: 0 = every core)."""
+    None as 0, see _NONE_AS_ZERO)."""
     cfg = cfg or PlannerConfig()
     out: dict[str, object] = {}
     for prefix, obj in (("", cfg), ("weights.", cfg.weights), ("physics.", cfg.physics)):
@@ -71,8 +75,18 @@ def _config_defaults(cfg: PlannerConfig | None = None) -> dict[str, object]:
             if f.name in ("weights", "physics"):
                 continue
             value = getattr(obj, f.name)
-            out[prefix + f.name] = 0 if value is None else value
+            name = prefix + f.name
+            out[name] = _NONE_AS_ZERO[name] if value is None else value
     return out
+
+
+def config_from_values(values: dict[str, object]) -> PlannerConfig:
+    """The PlannerConfig of flat parameter values (every setting by name, 0 for None as in
+    _NONE_AS_ZERO). Raises ValueError for an invalid value."""
+    overrides = {k: values[k] for k in _config_defaults()}
+    for name in _NONE_AS_ZERO:
+        overrides[name] = overrides[name] or None
+    return config_from_overrides(overrides)
 
 
 NODE_DEFAULTS: dict[str, object] = {
@@ -166,10 +180,8 @@ class PlannerNode(Node):
         if values["planner"] not in PLANNERS:
             raise ParameterError(f"parameter 'planner' must be one of {', '.join(PLANNERS)}, "
                                  f"got {values['planner']!r}")
-        overrides = {k: values[k] for k in _config_defaults()}
-        overrides["nthread"] = overrides["nthread"] or None
         try:
-            cfg = config_from_overrides(overrides)
+            cfg = config_from_values(values)
             b = parse_uncertainty(values["uncertainty"])
         except (ValueError, TypeError) as exc:
             raise ParameterError(str(exc)) from None

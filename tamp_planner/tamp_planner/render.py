@@ -73,7 +73,8 @@ class Snapshots:
         for k in sorted({round(n / 3), round(2 * n / 3)} - {0, n}):
             paths.append(self.save(after[k - 1], f"after_{k:03d}", f"After {k} actions"))
         if n:
-            end = f"Goal in {n} actions" if success else f"Failed ({failure}) after {n} actions"
+            done = "Grasped" if self.world.scene.task == "clutter" else "Goal"
+            end = f"{done} in {n} actions" if success else f"Failed ({failure}) after {n} actions"
             paths.append(self.save(after[-1], "final", end))
         paths.append(self.strip())
         return paths
