@@ -36,6 +36,14 @@ def test_timeout_is_a_failure() -> None:
     assert r.total_time_s >= 2.0
 
 
+def test_reaching_the_goal_after_the_limit_is_a_timeout() -> None:
+    fast = run_episode(make_scene("push-low", 1), "tampc", 0.075, 1)
+    assert fast.success and fast.n_actions == 1
+    late = run_episode(make_scene("push-low", 1), "tampc", 0.075, 1, time_limit_s=0.5)
+    assert not late.success and late.failure == "timeout" and late.n_actions == 1
+    assert late.final_goal_distance_m == 0.0  # at the goal, but too late
+
+
 def test_dropped_and_goal_checks() -> None:
     world = World(make_scene("push-high", 0))
     x0 = world.get_state()

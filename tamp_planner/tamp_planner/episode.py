@@ -181,8 +181,8 @@ def run_episode(scene: Scene, planner: str, b: float, seed: int,
             if on_action is not None:
                 on_action(len(speeds), decision, executor.state)
             verdict = judge(executor.world, executor.state)
-            if verdict is None and planning + execution >= time_limit_s:
-                verdict = "timeout"
+            if verdict != "dropped" and planning + execution >= time_limit_s:
+                verdict = "timeout"  # success counts only within the limit (Sec. 8.1)
             if verdict == "ready":
                 if scene.task == "clutter":
                     execution += executor.grasp()
