@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -82,3 +83,5 @@ def test_adaptivity_compares_the_first_and_last_third_of_the_actions() -> None:
     assert rows[0]["speed_first_third"] == pytest.approx(0.3)
     assert rows[0]["speed_last_third"] == pytest.approx(0.1)
     assert "| 0.30 / 0.10 |" in study.markdown_table(rows)
+    short = study.summarize([{**rec, "action_speeds": [0.5], "n_actions": 1}])
+    assert math.isnan(short[0]["speed_first_third"]) and "| – |" in study.markdown_table(short)

@@ -302,10 +302,15 @@ def markdown_table(rows: list[dict]) -> str:
         lines.append(
             f"| {r['task']} | {r['level']} ({r['uncertainty_b']:g}) | {r['planner']} | "
             f"{r['episodes']} | {100 * r['success_rate']:.0f}% | {r['mean_actions']:.1f} | "
-            f"{r['mean_action_speed']:.2f} | {r['speed_first_third']:.2f} / "
-            f"{r['speed_last_third']:.2f} | {r['mean_total_time_s']:.1f} ± "
+            f"{r['mean_action_speed']:.2f} | {_thirds_cell(r)} | {r['mean_total_time_s']:.1f} ± "
             f"{r['total_time_ci95_s']:.1f} | {r['mean_planning_time_s']:.1f} |")
     return "\n".join(lines)
+
+
+def _thirds_cell(row: dict) -> str:
+    """'first / last' third speeds, or a dash when no episode had 3 actions."""
+    first, last = row["speed_first_third"], row["speed_last_third"]
+    return "–" if math.isnan(first) else f"{first:.2f} / {last:.2f}"
 
 
 def _wilson95(successes: int, n: int) -> tuple[float, float]:
