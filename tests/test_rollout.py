@@ -84,33 +84,32 @@ def test_no_noise_while_the_gripper_rests(push_low_world: World) -> None:
     assert np.all(force == 0.0)
 
 
+def _drift_far_from_everything(physics) -> np.ndarray:
+    """(4, D) how far (m) each clutter-5 object moves under noise (b = 0.075) while the
+    gripper sweeps 1 m sideways along y = -0.6, out of every object's reach."""
+    world = World(make_scene("clutter", 5), physics)
+    cfg = PlannerConfig(physics=physics)
+    x0 = world.with_poses(world.get_state(), gripper=[0.0, -0.6, 0.0, 0.075])
+    u = np.zeros((4, 10, 4))
+    u[:, :, 0] = 0.2
+    pool = Rollouts(world, 1)
+    _, after = pool.sequences(x0, u, np.full(4, 10), cfg.steps_per_action, 0, 0.075,
+                              np.random.default_rng(0))
+    pool.close()
+    return np.linalg.norm(world.object_positions(after)[:, :, :2]
+                          - world.object_positions(x0)[:, :2], axis=-1)
+
+
 def test_noise_reach_spares_objects_out_of_the_grippers_reach() -> None:
     import dataclasses
 
     from tamp_planner.config import task_config
 
-    scene = make_scene("clutter", 5)
-    cfg = task_config("clutter")
-    assert cfg.physics.noise_reach is not None
-    world = World(scene, cfg.physics)
-    x0 = world.with_poses(world.get_state(), gripper=[0.0, -0.6, 0.0, 0.075])
-    u = np.zeros((4, 10, 4))
-    u[:, :, 0] = 0.2  # 1 m sideways along y = -0.6, out of every object's reach
-    pool = Rollouts(world, 1)
-    _, quiet = pool.sequences(x0, u, np.full(4, 10), cfg.steps_per_action, 0, 0.075,
-                              np.random.default_rng(0))
-    pool.close()
-    moved = np.linalg.norm(world.object_positions(quiet)[:, :, :2]
-                           - world.object_positions(x0)[:, :2], axis=-1)
-    assert moved.max() < 1e-4
-    every = World(scene, dataclasses.replace(cfg.physics, noise_reach=None))
-    pool = Rollouts(every, 1)
-    _, noisy = pool.sequences(x0, u, np.full(4, 10), cfg.steps_per_action, 0, 0.075,
-                              np.random.default_rng(0))
-    pool.close()
-    drift = np.linalg.norm(every.object_positions(noisy)[:, :, :2]
-                           - every.object_positions(x0)[:, :2], axis=-1)
-    assert np.median(drift) > 0.005  # the literal Eq. 11: every object random-walks
+    physics = task_config("clutter").physics
+    assert physics.noise_reach is not None
+    assert _drift_far_from_everything(physics).max() < 1e-4
+    literal = dataclasses.replace(physics, noise_reach=None)  # Eq. 11: every object, always
+    assert np.median(_drift_far_from_everything(literal)) > 0.005
 
 
 def test_reach_mask_follows_the_commanded_path() -> None:

@@ -62,7 +62,7 @@ class PhysicsConfig:
     #: them (plus their footprint radius); None = every object at every step, as Eq. 11 reads.
     #: chosen: None for the push tasks (their one object is the pushed one); 0.15 for clutter
     #: (TASK_DEFAULTS): with every object noisy, untouched objects random-walked off the table
-    #: (10 actions at 0.2 m/s: 4.8 cm median, 45 cm at the 95th percentile), which a real
+    #: (10 actions at 0.2 m/s: 4.7 cm median, 14 cm at the 95th percentile), which a real
     #: object at rest does not do; that was most of TAMPC's clutter failures.
     noise_reach: float | None = None
     #: Constraint solver iterations. chosen: contacts here are few and simple.
