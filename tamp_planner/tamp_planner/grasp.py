@@ -133,12 +133,11 @@ def first_blocker(world: World, state: np.ndarray, start: np.ndarray,
     rel = world.object_positions(state)[:, :2] - start
     along, lateral = rel @ d, rel @ np.array([-d[1], d[0]])
     best = None
-    for i, obj in enumerate(world.scene.objects):
-        r = obj.footprint_radius
+    for i, r in enumerate(world.footprint_radius):
         if (i != world.target_index and 0.0 < along[i] < length
                 and abs(lateral[i]) < half_width(world) + r
                 and (best is None or along[i] < best[0])):
-            best = (float(along[i]), float(lateral[i]), r)
+            best = (float(along[i]), float(lateral[i]), float(r))
     return best
 
 

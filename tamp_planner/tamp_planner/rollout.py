@@ -38,10 +38,14 @@ _CONTROL_SPEC = mujoco.mjtState.mjSTATE_CTRL.value
 _NOISY_SPEC = _CONTROL_SPEC | mujoco.mjtState.mjSTATE_QFRC_APPLIED.value
 
 
+def object_noise_dofs(world: World) -> np.ndarray:
+    """(D, 3) the dofs of each object that receive velocity noise: x, y and yaw."""
+    return world.index.obj_dof[:, None] + np.array([0, 1, 5])[None, :]
+
+
 def noise_dofs(world: World) -> np.ndarray:
     """Dof indices that receive velocity noise: the gripper's 4 and each object's x, y, yaw."""
-    obj = world.index.obj_dof[:, None] + np.array([0, 1, 5])[None, :]
-    return np.concatenate([world.index.grip_dof, obj.ravel()])
+    return np.concatenate([world.index.grip_dof, object_noise_dofs(world).ravel()])
 
 
 def noise_force_scale(world: World) -> np.ndarray:
@@ -70,21 +74,25 @@ def velocity_noise_force(scale: np.ndarray, ctrl: np.ndarray, b: float,
     return std * rng.standard_normal(ctrl.shape[:-1] + scale.shape)
 
 
+def within_reach(world: World, gripper_xy: np.ndarray, object_xy: np.ndarray,
+                 reach: float) -> np.ndarray:
+    """(..., D) which objects at (..., D, 2) are within `reach` (m, plus their footprint
+    radius) of the gripper's centre at (..., 2)."""
+    dist = np.linalg.norm(gripper_xy[..., None, :] - object_xy, axis=-1)
+    return dist < reach + world.footprint_radius
+
+
 def reach_mask(world: World, x0: np.ndarray, ctrl: np.ndarray, reach: float) -> np.ndarray:
-    """(B, T, D) which objects are within `reach` (m, plus their footprint radius) of the
-    gripper's centre at each step, the gripper's path integrated from the commands and the
-    objects where they start. x0: (B, nstate); ctrl: (B, T, NU) per-step commands."""
+    """(B, T, D) `within_reach` at each step, the gripper's path integrated from the
+    commands and the objects where they start. x0: (B, nstate); ctrl: (B, T, NU)."""
     h = world.model.opt.timestep
     path = world.gripper_pose(x0)[:, None, :2] + np.cumsum(ctrl[..., :2], axis=1) * h
-    objects = world.object_positions(x0)[:, None, :, :2]  # (B, 1, D, 2)
-    radius = np.array([o.footprint_radius for o in world.scene.objects])
-    return np.linalg.norm(path[:, :, None, :] - objects, axis=-1) < reach + radius
+    return within_reach(world, path, world.object_positions(x0)[:, None, :, :2], reach)
 
 
 def gate_object_noise(world: World, force: np.ndarray, near: np.ndarray) -> np.ndarray:
     """Zero the noise forces (..., nv) on the dofs of objects not `near` (..., D)."""
-    for i, dof in enumerate(world.index.obj_dof):
-        force[..., dof + np.array([0, 1, 5])] *= near[..., i: i + 1]
+    force[..., object_noise_dofs(world)] *= near[..., None]
     return force
 
 
@@ -226,9 +234,10 @@ def step_world(world: World, ctrl: np.ndarray, b: float, rng: np.random.Generato
             force = velocity_noise_force(scale, np.asarray(ctrl), b, rng,
                                          world.physics.noise_yaw_radius)
             if reach is not None:
-                now = world.get_state()[None]
-                force = gate_object_noise(world, force, reach_mask(world, now, np.zeros(
-                    (1, 1, NU)), reach)[0, 0])
+                now = world.get_state()
+                near = within_reach(world, world.gripper_pose(now)[:2],
+                                    world.object_positions(now)[:, :2], reach)
+                force = gate_object_noise(world, force, near)
             d.qfrc_applied[:] = force
         else:
             d.qfrc_applied[:] = 0.0
@@ -237,4 +246,5 @@ def step_world(world: World, ctrl: np.ndarray, b: float, rng: np.random.Generato
 
 
 __all__ = ["Rollouts", "command_speed", "gate_object_noise", "noise_dofs", "noise_force_scale",
-           "per_step", "reach_mask", "step_world", "velocity_noise_force", "STATE_SPEC"]
+           "object_noise_dofs", "per_step", "reach_mask", "step_world", "velocity_noise_force",
+           "within_reach", "STATE_SPEC"]

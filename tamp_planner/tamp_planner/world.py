@@ -151,7 +151,8 @@ class World:
         self.object_names = [o.name for o in scene.objects]
         self.target_index = scene.target_index
         self.index = _state_index(self.model, self.object_names)
-        self.rest_z = np.array([o.half_height for o in scene.objects])
+        self.rest_z = np.array([o.half_height for o in scene.objects])  #: (D,) m
+        self.footprint_radius = np.array([o.footprint_radius for o in scene.objects])  #: (D,) m
         self.reset()
 
     # --- state ------------------------------------------------------------------------
