@@ -24,6 +24,7 @@ import os
 import struct
 import sys
 from collections.abc import Iterator
+from contextlib import closing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NoReturn
@@ -200,12 +201,9 @@ def render(mcap: Path, scene_file: Path, out: Path) -> list[Path]:
     if rec.truncated:
         print(f"snapshots.py: warning: {mcap} ends early; rendered what it holds",
               file=sys.stderr)
-    shots = Snapshots(world, out)
-    try:
+    with closing(Snapshots(world, out)) as shots:
         return shots.episode(state_at(world, rec, first), [state_at(world, rec, t) for t in after],
                              success, failure)
-    finally:
-        shots.close()
 
 
 class _Parser(argparse.ArgumentParser):

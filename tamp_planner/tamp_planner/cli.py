@@ -239,15 +239,9 @@ def _episode(args: argparse.Namespace) -> int:
 
 
 def _render(scene: Scene, states: list, result: EpisodeResult, out: Path) -> None:
-    from .render import Snapshots
-    from .world import World
+    from .render import render_episode
 
-    world = World(scene)
-    shots = Snapshots(world, out)
-    try:
-        paths = shots.episode(world.get_state(), states, result.success, result.failure)
-    finally:
-        shots.close()
+    paths = render_episode(scene, states, result.success, result.failure, out)
     print(f"snapshots: {', '.join(str(p) for p in paths)}", file=sys.stderr)
 
 

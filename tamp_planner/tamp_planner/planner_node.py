@@ -40,11 +40,11 @@ from visualization_msgs.msg import MarkerArray
 
 from . import ros_io
 from .config import (
-    TASK_DEFAULTS,
     TIME_LIMIT_S,
     PlannerConfig,
     config_from_overrides,
     parse_uncertainty,
+    task_config,
 )
 from .episode import FALL_DEPTH, grasp_verdict, ready
 from .grasp import close_action, close_duration
@@ -174,8 +174,7 @@ class PlannerNode(Node):
         except (SceneError, OSError) as exc:
             raise ParameterError(f"parameter 'scene_file' {scene_file}: {exc}") from None
         # the planner settings default to the scene task's (tamp_planner.config.TASK_DEFAULTS)
-        defaults = {**NODE_DEFAULTS, **_config_defaults(config_from_overrides(
-            TASK_DEFAULTS.get(scene.task, {})))}
+        defaults = {**NODE_DEFAULTS, **_config_defaults(task_config(scene.task))}
         values = {name: self._declare(name, default) for name, default in defaults.items()}
         if values["planner"] not in PLANNERS:
             raise ParameterError(f"parameter 'planner' must be one of {', '.join(PLANNERS)}, "

@@ -8,12 +8,14 @@ installs the EGL libraries.
 
 from __future__ import annotations
 
+from contextlib import closing
 from pathlib import Path
 
 import mujoco
 import numpy as np
 from PIL import Image, ImageDraw
 
+from .scene import Scene
 from .world import World
 
 WIDTH, HEIGHT = 480, 360  #: pixels of one snapshot
@@ -82,3 +84,12 @@ class Snapshots:
     def close(self) -> None:
         """Free the GL context."""
         self._renderer.close()
+
+
+def render_episode(scene: Scene, after: list[np.ndarray], success: bool,
+                   failure: str | None, out: Path) -> list[Path]:
+    """`Snapshots.episode` of an in-process episode of `scene`, from its start state, in
+    out; `after` holds the state (nstate,) after each action. Returns the PNG paths."""
+    world = World(scene)
+    with closing(Snapshots(world, out)) as shots:
+        return shots.episode(world.get_state(), after, success, failure)

@@ -130,15 +130,10 @@ def snapshot_keys(jobs: list[Job], k: int) -> set[tuple[str, str, str, int]]:
 def write_snapshots(job: Job, record: dict, states: list[np.ndarray], out: Path) -> list[Path]:
     """An episode's snapshots as `tamp episode --render` writes them, in
     out/snapshots/<task>-<planner>-<level>-<seed>/; returns the PNG paths."""
-    from .render import Snapshots
-    from .world import World
+    from .render import render_episode
 
-    world = World(make_scene(job.task, job.seed))
-    shots = Snapshots(world, out / "snapshots" / "-".join(map(str, job.key)))
-    try:
-        return shots.episode(world.get_state(), states, record["success"], record["failure"])
-    finally:
-        shots.close()
+    return render_episode(make_scene(job.task, job.seed), states, record["success"],
+                          record["failure"], out / "snapshots" / "-".join(map(str, job.key)))
 
 
 def _local(work: list[Work], workers: int) -> Iterator[Done]:
