@@ -31,7 +31,6 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
@@ -362,13 +361,6 @@ class PlannerNode(Node):
         self.planner.close()
 
 
-def _spin(executor: SingleThreadedExecutor) -> None:
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-
-
 def main(argv: list[str] | None = None) -> int:
     """Entry point of `tamp-planner-node`. SIGINT/SIGTERM stop it after a zero command."""
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
@@ -381,21 +373,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"tamp-planner-node: error: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
-    # One executor thread for the callbacks; measured at 240 poses/s it costs 18% of a
-    # core against 39% for a MultiThreadedExecutor, CPU the planner's rollouts then get.
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    spinner = threading.Thread(target=_spin, args=(executor,), daemon=True)
-    spinner.start()
-    try:
-        while rclpy.ok() and not stop.wait(0.1):
-            pass
-    finally:
-        node.shutdown()
-        executor.shutdown(timeout_sec=2.0)
-        spinner.join(timeout=2.0)
-        node.destroy_node()
-        rclpy.try_shutdown()
+    ros_io.spin_until(node, stop, node.shutdown)
     return 0
 
 

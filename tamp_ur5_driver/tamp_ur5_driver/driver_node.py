@@ -28,7 +28,6 @@ import threading
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
@@ -47,6 +46,7 @@ from tamp_planner.ros_io import (
     body_topic,
     joint_state_msg,
     planar_pose_msg,
+    spin_until,
 )
 
 from .arm import ArmLoop, ArmOutputs
@@ -194,13 +194,6 @@ class DriverNode(Node):
             f"{self.arm.reconnects} robot reconnections")
 
 
-def _spin(executor: SingleThreadedExecutor) -> None:
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-
-
 def main(args: list[str] | None = None) -> int:
     """Run until SIGINT/SIGTERM (exit 0) or an arm fault (exit 1); bad parameters or
     calibration exit 2 with one line on stderr."""
@@ -217,21 +210,8 @@ def main(args: list[str] | None = None) -> int:
         return 2
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: node.stop.set())
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    spinner = threading.Thread(target=_spin, args=(executor,), daemon=True)
-    spinner.start()
-    try:
-        while rclpy.ok() and not node.stop.wait(0.1):
-            pass
-    finally:
-        node.shutdown()
-        executor.shutdown(timeout_sec=2.0)
-        spinner.join(timeout=2.0)
-        code = 1 if node.arm.fault else 0
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    spin_until(node, node.stop, node.shutdown)
+    return 1 if node.arm.fault else 0
 
 
 if __name__ == "__main__":
