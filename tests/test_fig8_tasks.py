@@ -102,8 +102,8 @@ def test_single_rect_paths_and_candidates_are_unchanged(task: str, seed: int,
                                       _old_push_direction(world, state))
         new = get_action_sequences(world, state, 1, 10, 5, 0.5)
         with monkeypatch.context() as m:
-            m.setattr(actions, "push_path", _old_push_path)
-            m.setattr(actions, "push_direction", _old_push_direction)
+            m.setattr(actions, "task_path",  # the candidates' path and facing, old way
+                      lambda w, x: (_old_push_path(w, x), _old_push_direction(w, x)))
             old = get_action_sequences(world, state, 1, 10, 5, 0.5)
         assert len(new) == len(old)
         for a, b in zip(new, old, strict=True):

@@ -166,12 +166,13 @@ def _push_leg(world: World, grip: np.ndarray, start: np.ndarray, yaw: float,
     return np.stack(waypoints)
 
 
-def push_path(world: World, state: np.ndarray) -> np.ndarray:
+def push_path(world: World, state: np.ndarray, route: np.ndarray | None = None) -> np.ndarray:
     """Waypoints (k, 2) of the gripper's push path, from where it is to where it would
     touch the target sitting on the goal centre (m, table frame). It follows the target's
-    route leg by leg; at a corner waypoint it goes round the target to push the next leg."""
+    route (default: `push_route`) leg by leg; at a corner waypoint it goes round the target
+    to push the next leg."""
     yaw = float(world.object_poses(state)[world.target_index][2])
-    route = push_route(world, state)
+    route = push_route(world, state) if route is None else route
     path = [world.gripper_pose(state)[:2]]
     for start, end in zip(route[:-1], route[1:], strict=True):
         path.extend(_push_leg(world, path[-1], start, yaw, end)[1:])
@@ -205,7 +206,8 @@ def task_path(world: World, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     direction (2,) the gripper should face along it (push: the push; clutter: the target)."""
     if world.scene.task == "clutter":
         return approach_path(world, state)
-    return push_path(world, state), push_direction(world, state)
+    route = push_route(world, state)  # once: on a union of rectangles it is a small search
+    return push_path(world, state, route), _unit(route[1] - route[0])
 
 
 def _yaw_rate(world: World, state: np.ndarray, facing: np.ndarray, duration: float) -> float:
@@ -215,10 +217,11 @@ def _yaw_rate(world: World, state: np.ndarray, facing: np.ndarray, duration: flo
     return turn / duration
 
 
-def straight_line(world: World, state: np.ndarray, n: int, dt: float) -> np.ndarray:
-    """(n, NU) constant-speed velocities along the task's path in n actions of dt, turning
-    the gripper to face the push (or the target)."""
-    waypoints, facing = task_path(world, state)
+def straight_line(world: World, state: np.ndarray, n: int, dt: float,
+                  path: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """(n, NU) constant-speed velocities along the task's path (default: `task_path`) in
+    n actions of dt, turning the gripper to face the push (or the target)."""
+    waypoints, facing = task_path(world, state) if path is None else path
     u = np.zeros((n, NU))
     u[:, :2] = along_path(waypoints, n, dt)
     u[:, 2] = _yaw_rate(world, state, facing, n * dt)
@@ -235,7 +238,8 @@ def _opening_rate(world: World, state: np.ndarray, duration: float) -> float:
 def get_action_sequences(world: World, state: np.ndarray, n_min: int, n_max: int,
                          n_candidates: int, dt: float) -> list[np.ndarray]:
     """Alg. 2: N sequences from n_min to n_max actions, fastest first. Each is (n^k, NU)."""
-    return [straight_line(world, state, n_actions(k, n_min, n_max, n_candidates), dt)
+    path = task_path(world, state)
+    return [straight_line(world, state, n_actions(k, n_min, n_max, n_candidates), dt, path)
             for k in range(n_candidates)]
 
 
