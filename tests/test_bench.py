@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from tamp_planner import bench
 from tamp_planner.cli import main
+from tamp_planner.config import task_config
+from tamp_planner.tasks import make_scene
+from tamp_planner.world import World
 
 KEYS = {"decision_median_s", "decision_p95_s", "steps", "steps_per_s",
         "bare_rollout_steps_per_s", "serial_steps_per_s", "efficiency", "speedup_vs_serial",
@@ -15,20 +19,58 @@ KEYS = {"decision_median_s", "decision_p95_s", "steps", "steps_per_s",
 
 
 def test_bench_json_has_every_figure(capsys) -> None:
-    assert main(["bench", "--repeats", "1", "--workloads", "tampc/push-low/first", "--json"]) == 0
+    assert main(["bench", "--repeats", "3", "--tries", "2", "--workloads", "tampc/push-low/first",
+                 "--json"]) == 0
     result = json.loads(capsys.readouterr().out.strip())
     figures = result["workloads"]["tampc/push-low/first"]
     assert KEYS <= set(figures)
     assert figures["steps"] > 0 and figures["decision_median_s"] > 0
     # the bare replay of the same calls cannot be much slower than the decision itself
     assert 0.0 < figures["efficiency"] < 1.5
-    assert figures["steps_per_s"] == pytest.approx(
-        figures["efficiency"] * figures["bare_rollout_steps_per_s"])
+    # the ratios are the medians of the paired per-repeat ratios
+    paired = {k: np.array(v) for k, v in figures["paired"].items()}
+    assert all(len(v) == 3 for v in paired.values())
+    assert figures["efficiency"] == pytest.approx(
+        np.median(paired["bare_s"] / paired["decision_s"]))
+    assert figures["thread_scaling"] == pytest.approx(
+        np.median(paired["one_thread_s"] / paired["decision_s"]))
+    # each paired time is the least of its 2 tries; the decision median is over all 6
+    assert figures["tries"] == 2
+    assert figures["decision_median_s"] >= np.median(paired["decision_s"])
+    # same seed, same work: every repeat of a seeded workload simulates a plausible count
+    assert figures["steps"] in paired["steps"]
+
+
+def test_a_repeat_is_the_same_work_on_one_thread_and_on_every_core() -> None:
+    """The 1-thread decision of a seed decides the same from the same rollouts, so
+    thread_scaling compares equal work (on every core, short rows are padded to share a
+    batch: a few more steps)."""
+    w = bench.Workload("tampc", "push-low")
+    cfg = task_config("push-low").replace(nthread=2)
+    world = World(make_scene(w.task, w.seed), cfg.physics)
+    full, one = bench._Decider(w, world, cfg), bench._Decider(w, world, cfg.replace(nthread=1))
+    (d_full, steps_full, calls_full), (d_one, steps_one, _) = full.decide(4), one.decide(4)
+    np.testing.assert_array_equal(d_full.action, d_one.action)
+    np.testing.assert_array_equal(d_full.values, d_one.values)
+    assert steps_one <= steps_full <= 1.05 * steps_one
+    assert sum(c[1].shape[0] * c[1].shape[1] for c in calls_full) == steps_full
+    # the replay runs exactly these calls
+    replay = bench.BareReplay(world, 2)
+    assert replay.replay(calls_full) > 0.0
+    replay.close()
+    full.pool.close()
+    one.pool.close()
 
 
 def test_unknown_workload_is_rejected(capsys) -> None:
     assert main(["bench", "--workloads", "rrt/push-low/first"]) == 2
     assert "unknown workload" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("flag", ["--repeats", "--tries"])
+def test_a_count_below_one_is_rejected(capsys, flag) -> None:
+    assert main(["bench", flag, "0"]) == 2
+    assert f"{flag} must be >= 1" in capsys.readouterr().err
 
 
 def test_workload_names_follow_the_documented_pattern() -> None:

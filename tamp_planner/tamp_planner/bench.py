@@ -2,15 +2,24 @@
 
 For each fixed, seeded workload (a planner's decision on a scene) it reports the median
 and 95th-percentile decision time over repeated runs, the physics steps the decision
-simulated and the steps per second it achieved. In the same run, on the same model and
-thread count, it replays the very rollout calls of the median decision (same initial
-states, controls and noise forces) twice more: through bare `mujoco.rollout` calls back
-to back (the limit: physics with no planner code around it) and through a serial Python
-`mj_step` loop (the naive way, timed on a sample of the rows). Ratios:
+simulated and the steps per second it achieved. Alongside, on the same model:
 
-  efficiency        = achieved steps/s / bare rollout steps/s   (1.0: no overhead at all)
+  bare rollout  the very rollout calls of the decision (same initial states, controls and
+                noise forces) replayed through bare `mujoco.rollout` on the same threads:
+                the limit, physics with no planner code around it;
+  1 thread      the same decision (same seed, so the same work) on one thread;
+  serial loop   a Python `mj_step` loop over a sample of the decision's rows (the naive way).
+
+The measurements are paired. Repeat r decides from seed r: `tries` times in turn, it
+times the decision on every core, replays its calls bare and times the 1-thread
+decision, and keeps the least reading of each. A 2-core virtual machine's speed drifts
+by 10-20% over seconds, and any other process on it stalls one of the two threads, so
+figures taken in separate phases, or a single reading each, compare that noise rather
+than the code. The ratios are the medians over the repeats of the per-repeat ratios:
+
+  efficiency        = bare replay time / decision time   (1.0: no overhead at all)
+  thread_scaling    = 1-thread decision time / every-core decision time
   speedup_vs_serial = achieved steps/s / serial loop steps/s
-  thread_scaling    = decision time on 1 thread / decision time on every core
 """
 
 from __future__ import annotations
@@ -26,7 +35,7 @@ import mujoco.rollout
 import numpy as np
 
 from .config import PlannerConfig, task_config
-from .planners import make_planner
+from .planners import Decision, make_planner
 from .rollout import Rollouts
 from .tasks import make_scene
 from .world import World
@@ -59,45 +68,76 @@ WORKLOADS = (
 Call = tuple[np.ndarray, np.ndarray, int]
 
 
-def _decision_runs(w: Workload, cfg: PlannerConfig, repeats: int
-                   ) -> tuple[list[float], list[int], list[list[Call]], World]:
-    """Per repeat: decision wall time (s), physics steps, and the rollout calls made."""
-    world = World(make_scene(w.task, w.seed), cfg.physics)
-    pool = Rollouts(world, cfg.nthread)
-    x0 = world.get_state()
-    times, steps, calls = [], [], []
-    for r in range(repeats):
-        planner = make_planner(w.planner, world, cfg, w.b, np.random.default_rng(r), pool)
-        state = x0
-        if w.warm:
-            first = planner.decide(x0)  # then decide again from one of its outcomes
+class BareReplay:
+    """Replays recorded rollout calls through bare `mujoco.rollout`, outputs preallocated."""
+
+    def __init__(self, world: World, nthread: int) -> None:
+        self.model = world.model
+        self.nstate = world.index.nstate
+        self._datas = [mujoco.MjData(self.model) for _ in range(nthread)]
+        self._pool = mujoco.rollout.Rollout(nthread=nthread if nthread > 1 else 0)
+
+    def close(self) -> None:
+        """Stop the thread pool."""
+        self._pool.close()
+
+    def replay(self, calls: list[Call]) -> float:
+        """Wall time (s) of the calls back to back."""
+        outputs = [np.empty(c[1].shape[:2] + (self.nstate,)) for c in calls]
+        t0 = time.perf_counter()
+        for (x0, ctrl, spec), out in zip(calls, outputs, strict=True):
+            self._pool.rollout(self.model, self._datas, x0, ctrl, control_spec=spec, state=out)
+        return time.perf_counter() - t0
+
+
+class _Decider:
+    """Times one workload's decision for a seed on a pool of a given thread count."""
+
+    def __init__(self, w: Workload, world: World, cfg: PlannerConfig) -> None:
+        self.w, self.world, self.cfg = w, world, cfg
+        self.pool = Rollouts(world, cfg.nthread)
+        self.x0 = world.get_state()
+
+    def decide(self, seed: int) -> tuple[Decision, int, list[Call]]:
+        """(the timed decision, its physics steps, the rollout calls it made)."""
+        planner = make_planner(self.w.planner, self.world, self.cfg, self.w.b,
+                               np.random.default_rng(seed), self.pool)
+        state = self.x0
+        if self.w.warm:
+            first = planner.decide(state)  # then decide again from one of its outcomes
             state = first.samples[first.chosen, 0]
-        before, pool.calls = pool.steps_simulated, []
+        before, self.pool.calls = self.pool.steps_simulated, []
         decision = planner.decide(state)
-        times.append(decision.decision_time_s)
-        steps.append(pool.steps_simulated - before)
-        calls.append(pool.calls)
-        pool.calls = None
-    pool.close()
-    return times, steps, calls, world
+        calls, self.pool.calls = self.pool.calls, None
+        return decision, self.pool.steps_simulated - before, calls
 
 
-def bare_rollout_time(world: World, nthread: int, calls: list[Call], tries: int = 3) -> float:
-    """Wall time (s) of the same rollout calls through bare `mujoco.rollout`, back to back
-    (the best of `tries` replays)."""
-    model = world.model
-    datas = [mujoco.MjData(model) for _ in range(nthread)]
-    outputs = [np.empty(c[1].shape[:2] + (world.index.nstate,)) for c in calls]
-    with mujoco.rollout.Rollout(nthread=nthread if nthread > 1 else 0) as pool:
-        pool.rollout(model, datas, calls[0][0], calls[0][1], control_spec=calls[0][2],
-                     state=outputs[0])  # warm up
-        best = float("inf")
-        for _ in range(tries):
-            t0 = time.perf_counter()
-            for (x0, ctrl, spec), out in zip(calls, outputs, strict=True):
-                pool.rollout(model, datas, x0, ctrl, control_spec=spec, state=out)
-            best = min(best, time.perf_counter() - t0)
-        return best
+def paired_runs(w: Workload, cfg: PlannerConfig, repeats: int, tries: int = 3) -> dict:
+    """Per repeat r (seed r), each the least of `tries` interleaved readings: the
+    every-core decision time, its bare replay time and the 1-thread decision time (s);
+    plus every every-core decision time, the steps, the calls made and the world."""
+    world = World(make_scene(w.task, w.seed), cfg.physics)
+    full, one = _Decider(w, world, cfg), _Decider(w, world, cfg.replace(nthread=1))
+    bare = BareReplay(world, cfg.nthread)
+    full.decide(0)  # warm up the threads and caches
+    runs: dict = {"decision_s": [], "bare_s": [], "one_thread_s": [], "steps": [], "calls": [],
+                  "every_decision_s": []}
+    for r in range(repeats):
+        readings = np.empty((tries, 3))
+        for i in range(tries):
+            decision, steps, calls = full.decide(r)
+            readings[i] = (decision.decision_time_s, bare.replay(calls),
+                           one.decide(r)[0].decision_time_s)
+        for key, value in zip(("decision_s", "bare_s", "one_thread_s"), readings.min(axis=0),
+                              strict=True):
+            runs[key].append(float(value))
+        runs["every_decision_s"] += readings[:, 0].tolist()
+        runs["steps"].append(steps)
+        runs["calls"].append(calls)
+    for pool in (full.pool, one.pool, bare):
+        pool.close()
+    runs["world"] = world
+    return runs
 
 
 def serial_step_rate(world: World, calls: list[Call], rows: int = 4) -> float:
@@ -121,30 +161,37 @@ def peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def run_workload(w: Workload, repeats: int, cfg: PlannerConfig | None = None) -> dict:
-    """Every figure of one workload (see the module docstring)."""
+def run_workload(w: Workload, repeats: int, cfg: PlannerConfig | None = None,
+                 tries: int = 3) -> dict:
+    """Every figure of one workload (see the module docstring). The decision times are
+    over all repeats x tries; `paired` holds the per-repeat least times (s) and steps the
+    ratios are taken over."""
     nthread = os.cpu_count() or 1
     cfg = (cfg or task_config(make_scene(w.task, w.seed).task)).replace(nthread=nthread)
-    times, steps, calls, world = _decision_runs(w, cfg, repeats)
-    times_1 = _decision_runs(w, cfg.replace(nthread=1), repeats)[0]
-    mid = int(np.argsort(times)[len(times) // 2])  # the median decision
-    bare = bare_rollout_time(world, nthread, calls[mid])
-    serial = serial_step_rate(world, calls[mid])
-    median = float(np.median(times))
+    runs = paired_runs(w, cfg, repeats, tries)
+    every = np.array(runs["every_decision_s"])
+    t, bare = np.array(runs["decision_s"]), np.array(runs["bare_s"])
+    one, steps = np.array(runs["one_thread_s"]), np.array(runs["steps"])
+    mid = int(np.argsort(t)[len(t) // 2])  # the median decision
+    serial = serial_step_rate(runs["world"], runs["calls"][mid])
+    achieved = float(np.median(steps / t))
     return {
-        "decision_median_s": median, "decision_p95_s": float(np.percentile(times, 95)),
-        "decision_median_1thread_s": float(np.median(times_1)), "steps": int(steps[mid]),
-        "rollout_calls": len(calls[mid]), "steps_per_s": steps[mid] / times[mid],
-        "bare_rollout_steps_per_s": steps[mid] / bare,
-        "serial_steps_per_s": serial, "efficiency": bare / times[mid],
-        "speedup_vs_serial": steps[mid] / times[mid] / serial,
-        "thread_scaling": float(np.median(times_1)) / median, "threads": nthread,
-        "peak_rss_mb": peak_rss_mb(), "repeats": repeats,
+        "decision_median_s": float(np.median(every)),
+        "decision_p95_s": float(np.percentile(every, 95)),
+        "decision_median_1thread_s": float(np.median(one)), "steps": int(steps[mid]),
+        "rollout_calls": len(runs["calls"][mid]), "steps_per_s": achieved,
+        "bare_rollout_steps_per_s": float(np.median(steps / bare)),
+        "serial_steps_per_s": serial, "efficiency": float(np.median(bare / t)),
+        "speedup_vs_serial": achieved / serial,
+        "thread_scaling": float(np.median(one / t)), "threads": nthread,
+        "peak_rss_mb": peak_rss_mb(), "repeats": repeats, "tries": tries,
+        "paired": {k: [float(v) for v in runs[k]]
+                   for k in ("decision_s", "bare_s", "one_thread_s", "steps")},
     }
 
 
 def run_bench(repeats: int = 7, names: list[str] | None = None,
-              progress: Callable[[str], None] | None = None) -> dict:
+              progress: Callable[[str], None] | None = None, tries: int = 3) -> dict:
     """All workloads (or the named ones): {"workloads": {name: figures}, "machine": ...}."""
     out: dict = {"workloads": {}, "machine": {"cpus": os.cpu_count(),
                                               "mujoco": mujoco.__version__}}
@@ -153,7 +200,7 @@ def run_bench(repeats: int = 7, names: list[str] | None = None,
             continue
         if progress:
             progress(w.name)
-        out["workloads"][w.name] = run_workload(w, repeats)
+        out["workloads"][w.name] = run_workload(w, repeats, tries=tries)
     return out
 
 

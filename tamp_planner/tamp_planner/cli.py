@@ -6,7 +6,7 @@
                --scenes 10 --out runs/study    # resumable; prints a Markdown summary
                [--workers N | --ray local|auto|HOST:PORT [--ray-cpus N]] [--snapshots K]
     tamp plot DIR                                  # redraw success_rate.png, total_time.png
-    tamp bench [--json]                            # decision times vs. the physics limit
+    tamp bench [--repeats R] [--tries T] [--json]  # decision times vs. the physics limit
 
 Exit status of `episode`: 0 success, 1 failure, 2 bad flag or scene file.
 """
@@ -87,7 +87,10 @@ def _parser() -> argparse.ArgumentParser:
     pl = sub.add_parser("plot", help="redraw a sweep's figures from DIR/results.jsonl")
     pl.add_argument("dir", metavar="DIR")
     be = sub.add_parser("bench", help="decision times against the physics limit")
-    be.add_argument("--repeats", type=int, default=7, help="decisions per workload")
+    be.add_argument("--repeats", type=int, default=7,
+                    help="seeds per workload (decision runs = repeats x tries)")
+    be.add_argument("--tries", type=int, default=3,
+                    help="readings per seed; the least of each is paired (default 3)")
     be.add_argument("--workloads", type=lambda t: [n for n in t.split(",") if n],
                     help="comma-separated names (default: all)")
     be.add_argument("--json", action="store_true", help="print one JSON object on one line")
@@ -97,9 +100,10 @@ def _parser() -> argparse.ArgumentParser:
 def _bench(args: argparse.Namespace) -> int:
     from . import bench
 
-    if args.repeats < 1:
-        print("tamp: error: --repeats must be >= 1", file=sys.stderr)
-        return 2
+    for flag in ("repeats", "tries"):
+        if getattr(args, flag) < 1:
+            print(f"tamp: error: --{flag} must be >= 1", file=sys.stderr)
+            return 2
     known = {w.name for w in bench.WORKLOADS}
     unknown = [n for n in args.workloads or [] if n not in known]
     if unknown:
@@ -107,7 +111,8 @@ def _bench(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 2
     result = bench.run_bench(args.repeats, args.workloads,
-                             None if args.json else lambda n: print(f"  {n} ...", file=sys.stderr))
+                             None if args.json else lambda n: print(f"  {n} ...", file=sys.stderr),
+                             tries=args.tries)
     print(json.dumps(result) if args.json else bench.table(result))
     return 0
 
