@@ -26,12 +26,16 @@ Readings made explicit here:
 
 from __future__ import annotations
 
+import functools
 import os
+from collections.abc import Callable
+from typing import NamedTuple
 
 import mujoco
 import mujoco.rollout
 import numpy as np
 
+from .team import Task, Team
 from .world import NU, STATE_SPEC, World
 
 _CONTROL_SPEC = mujoco.mjtState.mjSTATE_CTRL.value
@@ -108,22 +112,36 @@ def per_step(controls: np.ndarray, steps_per_action: int, extra_steps: int) -> n
     return held
 
 
+class _Batch(NamedTuple):
+    """Rows of one length: inputs (B, T, ncontrol) hold the commands, and the noise forces
+    once `noise(i, j)` has drawn those of rows i:j; out (B, T, nstate) the states."""
+
+    x0: np.ndarray
+    inputs: np.ndarray
+    spec: int
+    out: np.ndarray
+    noise: Callable[[int, int], None] | None
+
+
 class Rollouts:
-    """Runs many open-loop control sequences at once on a persistent MuJoCo thread pool."""
+    """Runs many open-loop control sequences at once on a persistent `Team` of threads."""
+
+    #: a batch of B rows is split into about this many tasks per thread, for balance
+    CHUNKS_PER_THREAD = 4
 
     def __init__(self, world: World, nthread: int | None = None) -> None:
         self.world = world
         self.nthread = max(1, nthread if nthread is not None else (os.cpu_count() or 1))
-        self._pool = mujoco.rollout.Rollout(nthread=self.nthread if self.nthread > 1 else 0)
-        self._datas = [mujoco.MjData(world.model) for _ in range(self.nthread)]
+        self._team = Team(world.model, self.nthread)
         self._scale = noise_force_scale(world)
         self.steps_simulated = 0  #: running count of physics steps, for benchmarks
-        #: when a list, every call's (x0, controls, control_spec) is appended (benchmarks)
+        #: when a list, every batch's (x0, per-step inputs, control_spec) is appended
+        #: (benchmarks replay them through bare `mujoco.rollout`)
         self.calls: list[tuple[np.ndarray, np.ndarray, int]] | None = None
 
     def close(self) -> None:
-        """Stop the thread pool."""
-        self._pool.close()
+        """Stop the threads."""
+        self._team.close()
 
     def run(self, x0: np.ndarray, ctrl: np.ndarray, b: float = 0.0,
             rng: np.random.Generator | None = None) -> np.ndarray:
@@ -133,31 +151,58 @@ class Rollouts:
         b: noise slope (0 = deterministic, else `rng` is required).
         Returns (B, T, nstate): the state after every step.
         """
+        batch = self._batch(x0, ctrl, b, rng)
+        self._run([batch])
+        return batch.out
+
+    def _batch(self, x0: np.ndarray, ctrl: np.ndarray, b: float,
+               rng: np.random.Generator | None) -> _Batch:
+        """One batch of equal-length rows, its noise forces not drawn yet."""
         ctrl = np.ascontiguousarray(ctrl, dtype=float)
         batch, steps, nu = ctrl.shape
         if nu != NU:
             raise ValueError(f"controls must have {NU} columns, got {nu}")
         x0 = np.ascontiguousarray(np.broadcast_to(x0, (batch, self.world.index.nstate)))
-        spec = _CONTROL_SPEC
-        if b > 0.0:
-            if rng is None:
-                raise ValueError("a noisy rollout (b > 0) needs an rng")
-            force = velocity_noise_force(self._scale, ctrl, b, rng,
-                                         self.world.physics.noise_yaw_radius)
-            reach = self.world.physics.noise_reach
+        out = np.empty((batch, steps, self.world.index.nstate))
+        if b <= 0.0:
+            return _Batch(x0, ctrl, _CONTROL_SPEC, out, None)
+        if rng is None:
+            raise ValueError("a noisy rollout (b > 0) needs an rng")
+        inputs = np.empty((batch, steps, NU + self.world.model.nv))
+        inputs[..., :NU] = ctrl
+        world, reach = self.world, self.world.physics.noise_reach
+
+        def noise(i: int, j: int) -> None:
+            force = velocity_noise_force(self._scale, ctrl[i:j], b, rng,
+                                         world.physics.noise_yaw_radius)
             if reach is not None:
-                force = gate_object_noise(self.world, force,
-                                          reach_mask(self.world, x0, ctrl, reach))
-            ctrl = np.ascontiguousarray(np.concatenate([ctrl, force], axis=-1))
-            spec = _NOISY_SPEC
+                force = gate_object_noise(world, force,
+                                          reach_mask(world, x0[i:j], ctrl[i:j], reach))
+            inputs[i:j, :, NU:] = force
+
+        return _Batch(x0, inputs, _NOISY_SPEC, out, noise)
+
+    def _run(self, batches: list[_Batch]) -> None:
+        """Run the batches on the team, the largest first, each split into row chunks.
+
+        Noise is drawn chunk by chunk, in row order, as the team takes the chunks: the
+        same numbers as one draw for the whole batch, while other chunks already run.
+        """
+        tasks = []
+        for batch in sorted(batches, key=lambda c: -c.inputs.shape[0] * c.inputs.shape[1]):
+            x0, inputs, spec, out, noise = batch
+            if not inputs.size:
+                continue
+            self.steps_simulated += inputs.shape[0] * inputs.shape[1]
+            # chunks of sizes differing by at most one row, so that they even out
+            cuts = np.linspace(0, len(x0), min(len(x0), self.nthread * self.CHUNKS_PER_THREAD)
+                               + 1).round().astype(int)
+            tasks += [Task(x0[i:j], inputs[i:j], spec, out[i:j],
+                           None if noise is None else functools.partial(noise, i, j))
+                      for i, j in zip(cuts[:-1], cuts[1:], strict=True)]
+        self._team.run(tasks)
         if self.calls is not None:
-            self.calls.append((x0, ctrl, spec))
-        state = np.empty((batch, steps, self.world.index.nstate))
-        sensor = np.empty((batch, steps, self.world.model.nsensordata))
-        self._pool.rollout(self.world.model, self._datas, x0, ctrl, control_spec=spec,
-                           state=state, sensordata=sensor)
-        self.steps_simulated += batch * steps
-        return state
+            self.calls += [(c.x0, c.inputs, c.spec) for c in batches if c.inputs.size]
 
     def sequences(self, x0: np.ndarray, controls: np.ndarray, lengths: np.ndarray,
                   steps_per_action: int, settle_steps: int, b: float = 0.0,
@@ -165,56 +210,33 @@ class Rollouts:
         """Roll out action sequences of different lengths, each followed by settling.
 
         controls: (B, n, NU) actions held steps_per_action steps each, rows past their own
-        length are ignored (treated as zero); lengths: (B,) actions per sequence.
+        length are ignored; lengths: (B,) actions per sequence.
         Returns (boundaries, settled): boundaries (B, n+1, nstate) is x_0..x_n at action
         ends (entries past a row's length repeat its last action end), settled (B, nstate)
         is the state settle_steps after the row's last action.
 
-        Rows are grouped by length (a group holds at least one row per thread), and each
-        group runs only as many steps as its longest row needs, so short sequences do not
-        pay for the long ones.
+        Rows of one length form one batch that runs only as many steps as they need, and
+        all the batches go to the team at once. With noise, the forces are drawn batch by
+        batch, the largest first (rows x steps; ties in order of length, longest first).
         """
-        controls = np.array(controls, dtype=float)
+        controls = np.asarray(controls, dtype=float)
         lengths = np.asarray(lengths, dtype=int)
         batch, n = controls.shape[:2]
         x0 = np.broadcast_to(x0, (batch, self.world.index.nstate))
+        groups = [np.flatnonzero(lengths == k) for k in np.unique(lengths)[::-1]]
+        batches = [self._batch(x0[rows], per_step(controls[rows, :k], steps_per_action,
+                                                  settle_steps), b, rng)
+                   for rows, k in zip(groups, np.unique(lengths)[::-1], strict=True)]
+        self._run(batches)
         boundaries = np.empty((batch, n + 1, x0.shape[1]))
         settled = np.empty((batch, x0.shape[1]))
-        for rows in self._groups(lengths):
-            width = int(lengths[rows].max())
-            bounds, settle = self._padded(x0[rows], controls[rows, :width], lengths[rows],
-                                          steps_per_action, settle_steps, b, rng)
-            boundaries[rows, : width + 1] = bounds
-            boundaries[rows, width + 1:] = bounds[:, -1:]
-            settled[rows] = settle
-        return boundaries, settled
-
-    def _groups(self, lengths: np.ndarray) -> list[np.ndarray]:
-        """Row indices grouped by length, longest first, each group >= nthread rows."""
-        order = np.argsort(-lengths, kind="stable")
-        groups, current = [], []
-        for i, row in enumerate(order):
-            current.append(row)
-            last = i == len(order) - 1
-            if last or (len(current) >= self.nthread and lengths[order[i + 1]] < lengths[row]):
-                groups.append(np.array(current))
-                current = []
-        return groups
-
-    def _padded(self, x0: np.ndarray, controls: np.ndarray, lengths: np.ndarray,
-                steps_per_action: int, settle_steps: int, b: float,
-                rng: np.random.Generator | None) -> tuple[np.ndarray, np.ndarray]:
-        """`sequences` for one group in one batched call, rows padded to the longest."""
-        batch, n = controls.shape[:2]
-        controls[np.arange(n)[None, :] >= lengths[:, None]] = 0.0
-        states = self.run(x0, per_step(controls, steps_per_action, settle_steps), b, rng)
-        ends = np.minimum(np.arange(1, n + 1)[None, :], lengths[:, None]) * steps_per_action - 1
-        rows = np.arange(batch)
-        boundaries = np.concatenate([x0[:, None, :], states[rows[:, None], ends]], axis=1)
-        if settle_steps:
-            settled = states[rows, lengths * steps_per_action + settle_steps - 1]
-        else:
-            settled = boundaries[rows, lengths]
+        for rows, states in zip(groups, (c.out for c in batches), strict=True):
+            k = int(lengths[rows[0]])
+            ends = np.arange(1, k + 1) * steps_per_action - 1
+            boundaries[rows, 0] = x0[rows]
+            boundaries[rows, 1: k + 1] = states[:, ends]
+            boundaries[rows, k + 1:] = states[:, ends[-1:]] if k else x0[rows, None]
+            settled[rows] = states[:, -1] if settle_steps or k else x0[rows]
         return boundaries, settled
 
 
@@ -245,6 +267,6 @@ def step_world(world: World, ctrl: np.ndarray, b: float, rng: np.random.Generato
     d.qfrc_applied[:] = 0.0
 
 
-__all__ = ["Rollouts", "command_speed", "gate_object_noise", "noise_dofs", "noise_force_scale",
-           "object_noise_dofs", "per_step", "reach_mask", "step_world", "velocity_noise_force",
-           "within_reach", "STATE_SPEC"]
+__all__ = ["Rollouts", "command_speed", "gate_object_noise", "noise_dofs",
+           "noise_force_scale", "object_noise_dofs", "per_step", "reach_mask", "step_world",
+           "velocity_noise_force", "within_reach", "STATE_SPEC"]
