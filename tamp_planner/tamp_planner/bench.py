@@ -4,9 +4,11 @@ For each fixed, seeded workload (a planner's decision on a scene) it reports the
 and 95th-percentile decision time over repeated runs, the physics steps the decision
 simulated and the steps per second it achieved. Alongside, on the same model:
 
-  bare rollout  the very rollout calls of the decision (same initial states, controls and
-                noise forces) replayed through bare `mujoco.rollout` on the same threads:
-                the limit, physics with no planner code around it;
+  bare rollout  the very batches of the decision (same initial states, controls and
+                noise forces) replayed one after another as batched `mujoco.rollout`
+                calls on its own pool of as many threads: the stock limit, physics with no
+                planner code around it. The planner's `Team` runs the batches from one
+                queue with no barrier between them, so it can beat this (efficiency > 1);
   1 thread      the same decision (same seed, so the same work) on one thread;
   serial loop   a Python `mj_step` loop over a sample of the decision's rows (the naive way).
 
@@ -140,20 +142,24 @@ def paired_runs(w: Workload, cfg: PlannerConfig, repeats: int, tries: int = 3) -
     return runs
 
 
-def serial_step_rate(world: World, calls: list[Call], rows: int = 4) -> float:
-    """Steps per second of a Python mj_step loop over a sample of the calls' rows."""
+def serial_step_rate(world: World, calls: list[Call], rows: int = 4, tries: int = 3) -> float:
+    """Steps per second of a Python mj_step loop over the first row of the first `rows`
+    calls (the best of `tries` passes)."""
     model, data = world.model, mujoco.MjData(world.model)
     nu = model.nu
-    steps, t0 = 0, time.perf_counter()
-    for x0, ctrl, _spec in calls[:rows]:
-        mujoco.mj_setState(model, data, x0[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
-        for u in ctrl[0]:
-            data.ctrl[:] = u[:nu]
-            if len(u) > nu:
-                data.qfrc_applied[:] = u[nu:]
-            mujoco.mj_step(model, data)
-        steps += len(ctrl[0])
-    return steps / (time.perf_counter() - t0)
+    sample = calls[:rows]
+    steps, best = sum(len(c[1][0]) for c in sample), float("inf")
+    for _ in range(tries):
+        t0 = time.perf_counter()
+        for x0, ctrl, _spec in sample:
+            mujoco.mj_setState(model, data, x0[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+            for u in ctrl[0]:
+                data.ctrl[:] = u[:nu]
+                if len(u) > nu:
+                    data.qfrc_applied[:] = u[nu:]
+                mujoco.mj_step(model, data)
+        best = min(best, time.perf_counter() - t0)
+    return steps / best
 
 
 def peak_rss_mb() -> float:

@@ -32,7 +32,6 @@ from collections.abc import Callable
 from typing import NamedTuple
 
 import mujoco
-import mujoco.rollout
 import numpy as np
 
 from .team import Task, Team
