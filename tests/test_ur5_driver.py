@@ -415,28 +415,48 @@ def test_dropped_connection_stops_reports_and_reconnects(procs, probe_on, files,
     assert re.search(r"[1-9]\d* robot reconnections", stop_driver(driver))
 
 
+def children(pid: int) -> list[str]:
+    """The PIDs of a process's children."""
+    return subprocess.run(["pgrep", "-P", str(pid)], capture_output=True,
+                          text=True).stdout.split()
+
+
+def alive(pid: str) -> bool:
+    """Whether a process still runs. A zombie has exited: an orphan stays one until PID 1
+    reaps it, which can take seconds (up to 2 s on these machines)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] not in ("Z", "X")
+
+
 def test_driver_killed_mid_motion_the_rtde_watchdog_stops_the_robot(procs, probe_on, files,
                                                                      cell) -> None:
     ur, _, _ = cell
     probe, driver = start(procs, probe_on, files, 29)
-    workers = subprocess.run(["pgrep", "-P", str(driver.pid)], capture_output=True,
-                             text=True).stdout.split()
-    assert len(workers) == 1  # the ur_rtde worker process
     streamer = Streamer(probe, (0.05, 0.0, 0.0))
     try:
         ur.wait_for(lambda: np.linalg.norm(ur.tool_velocity()[:3]) > 0.04, 5.0, "motion")
+        workers = children(driver.pid)
+        assert len(workers) == 1, workers  # the ur_rtde worker process, driving the tool
         t_kill = time.monotonic()
         driver.kill()
+        # the watchdog's own event, not just a still tool: a speedStop the driver sent
+        # before it died would stop the tool too
+        ur.wait_for(lambda: ur.events_of("watchdog_fired", t_kill), 2.0,
+                    "the RTDE watchdog to fire")
         ur.wait_for(lambda: not np.any(ur.tool_velocity()), 2.0, "the tool to stop")
     finally:
         streamer.stop()
-    fired = ur.events_of("watchdog_fired", t_kill)
-    print(f"driver SIGKILL -> watchdog stop after {1000 * (fired[0].t - t_kill):.0f} ms")
-    assert fired and fired[0].t - t_kill < 1.0 / CALIBRATION["robot"]["watchdog_hz"] + 0.1
-    deadline = time.monotonic() + 5.0
-    while Path(f"/proc/{workers[0]}").exists() and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert not Path(f"/proc/{workers[0]}").exists()  # the worker died with the driver
+    fired = ur.events_of("watchdog_fired", t_kill)[0]
+    last = max(e.t for e in ur.events_of("command") if e.t <= fired.t)
+    timing = (f"watchdog stop {1000 * (fired.t - t_kill):.0f} ms after the SIGKILL, last "
+              f"command {1000 * (last - t_kill):+.0f} ms, no input for "
+              f"{1000 * fired.data[0]:.0f} ms")
+    print(timing)
+    assert fired.t - t_kill < 1.0 / CALIBRATION["robot"]["watchdog_hz"] + 0.1, timing
+    wait_until(lambda: not alive(workers[0]), "the worker to die with the driver", 5.0)
 
 
 def test_natnet_frames_come_out_as_poses_in_the_table_frame(procs, probe_on, files, cell,
