@@ -62,7 +62,7 @@ class _Base:
         self._warm = None
 
     def close(self) -> None:
-        """Release the rollout thread pool."""
+        """Release the rollout threads."""
         self.rollouts.close()
 
     def decide(self, state: np.ndarray) -> Decision:
