@@ -1,5 +1,5 @@
-"""TCP plumbing shared by the fakes: a loopback listener that hands each client to a handler
-thread, and can drop every client and refuse new ones for a while."""
+"""Plumbing shared by the fakes: a loopback TCP listener that hands each client to a handler
+thread, and can drop every client and refuse new ones for a while; `with` support."""
 
 from __future__ import annotations
 
@@ -7,10 +7,24 @@ import socket
 import threading
 import time
 from collections.abc import Callable
+from typing import Self
 
 HOST = "127.0.0.1"  #: the fakes never listen anywhere else
 
 Handler = Callable[[socket.socket], None]
+
+
+class Closing:
+    """`with fake:` returns the fake and calls its `close()` on the way out."""
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        raise NotImplementedError
 
 
 def read_exact(sock: socket.socket, n: int) -> bytes:

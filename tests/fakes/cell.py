@@ -23,13 +23,14 @@ from tamp_ur5_driver.calibration import Calibration
 from tamp_ur5_driver.geometry import Transform
 from tamp_ur5_driver.kinematics import tool_state
 
+from ._net import Closing
 from .natnet_server import FakeNatNetServer
 from .ur_controller import FakeURController
 
 MAX_STEPS_PER_CYCLE = 20  #: physics steps caught up in one cycle at most; beyond: time slips
 
 
-class CellPhysics:
+class CellPhysics(Closing):
     """Couples a FakeURController and a FakeNatNetServer through a MuJoCo world of `scene`.
     Use as a context manager, or call close()."""
 
@@ -53,12 +54,6 @@ class CellPhysics:
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="cell-physics", daemon=True)
         self._thread.start()
-
-    def __enter__(self) -> CellPhysics:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
     def close(self) -> None:
         """Stop the physics thread."""

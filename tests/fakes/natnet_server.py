@@ -22,7 +22,7 @@ import struct
 import threading
 import time
 
-from ._net import HOST
+from ._net import HOST, Closing
 
 NAT_CONNECT, NAT_SERVERINFO, NAT_REQUEST, NAT_RESPONSE = 0, 1, 2, 3
 NAT_REQUEST_MODELDEF, NAT_MODELDEF, NAT_FRAMEOFDATA, NAT_KEEPALIVE = 4, 5, 7, 10
@@ -34,7 +34,7 @@ def _packet(message_id: int, payload: bytes) -> bytes:
     return struct.pack("<HH", message_id, len(payload)) + payload
 
 
-class FakeNatNetServer:
+class FakeNatNetServer(Closing):
     """Motive on loopback. bodies: name -> (position (m), quaternion (x, y, z, w)) in
     Motive's frame; ids are 1, 2, ... in that order."""
 
@@ -55,12 +55,6 @@ class FakeNatNetServer:
                          threading.Thread(target=self._stream, daemon=True)]
         for thread in self._threads:
             thread.start()
-
-    def __enter__(self) -> FakeNatNetServer:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
     def close(self) -> None:
         """Stop streaming and close the socket."""

@@ -14,13 +14,13 @@ import socket
 import threading
 import time
 
-from ._net import Listener
+from ._net import Closing, Listener
 
 STROKE_M = 0.085
 SPEED_RANGE = (0.020, 0.150)  #: stroke speed at SPE 0 and 255 (m/s)
 
 
-class FakeRobotiq:
+class FakeRobotiq(Closing):
     """The gripper and its socket. Use as a context manager, or call close()."""
 
     def __init__(self, port: int = 63352, position: int = 0, activation_s: float = 0.2) -> None:
@@ -33,12 +33,6 @@ class FakeRobotiq:
         self._activated_at: float | None = None
         self._t = time.monotonic()
         self._listener = Listener(port, self._serve, "robotiq")
-
-    def __enter__(self) -> FakeRobotiq:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
     def close(self) -> None:
         """Close the socket."""

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._net import Listener, read_exact
+from ._net import Closing, Listener, read_exact
 
 DT = 0.008  #: controller period of a CB3 (s): 125 Hz
 VERSION = (3, 15, 8, 106339)  #: URControl version reported over RTDE
@@ -173,7 +173,7 @@ class RtdeSession:
                 pass
 
 
-class FakeURController:
+class FakeURController(Closing):
     """The fake controller. Use as a context manager, or call close()."""
 
     def __init__(self, pose: tuple[float, ...] = (0.4, 0.0, 0.2, math.pi, 0.0, 0.0),
@@ -204,12 +204,6 @@ class FakeURController:
         self._thread.start()
 
     # --- the test-facing API ------------------------------------------------------------
-    def __enter__(self) -> FakeURController:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
     def close(self) -> None:
         """Stop ticking and close every socket."""
         self._stop.set()
