@@ -57,12 +57,14 @@ class EpisodeResult:
         return asdict(self)
 
 
-def dropped_objects(world: World, state: np.ndarray) -> list[str]:
+def dropped_objects(world: World, state: np.ndarray,
+                    heights: np.ndarray | None = None) -> list[str]:
     """Names of the objects whose centre is off the table top or that fell below their
-    rest height."""
+    rest height. heights: (D,) the objects' centre heights (m) where they are observed
+    apart from the state (motion capture); None takes them from the state."""
     pos = world.object_positions(state)
     off = world.scene.table.distance_outside(pos[:, :2]) > 0
-    fell = pos[:, 2] < world.rest_z - FALL_DEPTH
+    fell = (pos[:, 2] if heights is None else np.asarray(heights)) < world.rest_z - FALL_DEPTH
     return [n for n, bad in zip(world.object_names, off | fell, strict=True) if bad]
 
 

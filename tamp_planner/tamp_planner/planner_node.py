@@ -45,7 +45,7 @@ from .config import (
     parse_uncertainty,
     task_config,
 )
-from .episode import FALL_DEPTH, grasp_verdict, ready
+from .episode import dropped_objects, grasp_verdict, ready
 from .grasp import close_action, close_duration
 from .observer import Observer, Sample
 from .planners import PLANNERS, Decision, make_planner
@@ -263,9 +263,7 @@ class PlannerNode(Node):
 
     def _dropped(self, state: np.ndarray, heights: np.ndarray) -> bool:
         """An object's observed centre is off the table top, or it fell."""
-        xy = self.world.object_poses(state)[:, :2]
-        return bool(np.any(self.scene.table.distance_outside(xy) > 0) or np.any(
-            heights < self.world.rest_z - FALL_DEPTH))
+        return bool(dropped_objects(self.world, state, heights))
 
     def _judge(self, state: np.ndarray, heights: np.ndarray) -> str | None:
         """'success', 'dropped', 'grasp_missed' or None (carry on). A clutter target resting
