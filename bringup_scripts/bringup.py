@@ -23,17 +23,23 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
 from typing import Any, NoReturn
 
 if __package__:
+    from .record import NODE_NAME as RECORDER_NODE
     from .record import spawn_recorder, stop_recorder
 else:
+    from record import NODE_NAME as RECORDER_NODE
     from record import spawn_recorder, stop_recorder
 
 DOMAIN_IDS = range(1, 102)  #: ids a run may take (ROS 2 allows 0-101 on Linux)
+#: how long (s) the planner waits for the recorder to hear the execution node (discovery
+#: takes 0.1 s, now and then 2.5 s)
+RECORD_WAIT_S = 15.0
 PLANNERS = ("tampc", "uampc", "mpc")
 
 
@@ -194,6 +200,18 @@ class Supervisor:
             self.cmd_pub.publish(self._ros_io.twist_msg(0.0, 0.0, 0.0, stamp))
             time.sleep(0.02)
 
+    def wait_recorded(self, topics: list[str], timeout_s: float,
+                      going: Callable[[], bool]) -> list[str]:
+        """Wait until the recorder subscribes to each topic (it does once the topic has a
+        publisher), for at most timeout_s and while going(); return the topics it has not."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            missing = [t for t in topics if not any(
+                i.node_name == RECORDER_NODE for i in self.node.get_subscriptions_info_by_topic(t))]
+            if not missing or time.monotonic() > deadline or not going():
+                return missing
+            time.sleep(0.05)
+
     def close(self) -> None:
         """Shut the node down."""
         self._executor.shutdown(timeout_sec=1.0)
@@ -223,6 +241,22 @@ def _stop(proc: subprocess.Popen, timeout_s: float = 5.0) -> None:
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait()
+
+
+def _hold_until_recorded(sup: Supervisor, scene_file: Path, going: Callable[[], bool],
+                         timeout_s: float = RECORD_WAIT_S) -> None:
+    """Start the planner only once the recorder hears the execution node's streams, so
+    the MCAP holds the cell as it was before the first command. going(): False stops the
+    wait (the execution node died, or an interrupt)."""
+    from tamp_planner import ros_io
+    from tamp_planner.scene import load_scene
+
+    topics = [ros_io.JOINT_STATES, ros_io.TOOL_POSE] + [
+        ros_io.body_topic(o.name) for o in load_scene(scene_file).objects]
+    missing = sup.wait_recorded(topics, timeout_s, going)
+    if missing and going():
+        print(f"bringup: warning: after {timeout_s:.0f} s the recorder still does not hear "
+              f"{', '.join(missing)}; starting the planner anyway", file=sys.stderr)
 
 
 def supervise(procs: dict[str, subprocess.Popen], sup: Supervisor, timeout_s: float,
@@ -264,8 +298,11 @@ def run(args: argparse.Namespace) -> int:
     procs: dict[str, subprocess.Popen] = {}
     sup = Supervisor(lock.domain)
     try:
-        for name, cmd in commands.items():
-            procs[name] = subprocess.Popen(cmd, env=env)
+        execution, planner = commands.items()
+        first = procs[execution[0]] = subprocess.Popen(execution[1], env=env)
+        _hold_until_recorded(sup, scene_file,
+                             lambda: first.poll() is None and not interrupted.is_set())
+        procs[planner[0]] = subprocess.Popen(planner[1], env=env)
         outcome, reason = supervise(procs, sup, args.timeout, interrupted)
     finally:
         sup.stop_gripper()

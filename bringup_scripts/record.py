@@ -54,6 +54,7 @@ else:
         type_hash_string,
     )
 
+NODE_NAME = "mcap_recorder"
 SUBSCRIPTION_DEPTH = 100
 CHUNK_SIZE = 1024 * 1024  # bytes; a chunk is also closed every flush period
 
@@ -262,7 +263,7 @@ def main(argv: list[str] | None = None) -> int:
     context = Context()
     rclpy.init(context=context, domain_id=args.domain,
                signal_handler_options=SignalHandlerOptions.NO)
-    node = Node("mcap_recorder", context=context, enable_rosout=False,
+    node = Node(NODE_NAME, context=context, enable_rosout=False,
                 start_parameter_services=False)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)

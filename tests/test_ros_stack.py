@@ -267,11 +267,19 @@ def test_clutter_grasp_over_ros_closes_the_fingers_on_the_target(tmp_path: Path)
                           capture_output=True, text=True, timeout=240, env=ros_env(69))
     assert done.returncode == 0, done.stdout + done.stderr
     assert json.loads(done.stdout.strip().splitlines()[-1])["success"] is True
-    fingers = []  # the bridge moves them only on /tamp/gripper_cmd, so this is end to end
+    fingers, heard, commanded = [], [], []  # fingers move only on /tamp/gripper_cmd
     with mcap.open("rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        for _s, _c, _m, decoded in reader.iter_decoded_messages(topics=[ros_io.JOINT_STATES]):
-            fingers.append(decoded.position[list(decoded.name).index("fingers")])
+        for _s, channel, message, decoded in reader.iter_decoded_messages(
+                topics=[ros_io.JOINT_STATES, ros_io.CMD_VEL]):
+            if channel.topic == ros_io.CMD_VEL:
+                commanded.append(message.log_time)
+            else:
+                heard.append(message.log_time)
+                fingers.append(decoded.position[list(decoded.name).index("fingers")])
+    # bringup starts the planner only once the recorder hears the bridge: the MCAP holds
+    # the cell before the first command, fingers fully open
+    assert heard and commanded and heard[0] < commanded[0]
     assert fingers[0] == pytest.approx(lone.gripper.opening, abs=1e-3)
     # the fingers closed, and stopped on the target rather than closing on nothing
     assert 0.5 * lone.target.size[0] < fingers[-1] < lone.gripper.opening - 0.005
