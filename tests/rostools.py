@@ -45,6 +45,7 @@ class Probe:
         self.executor.add_node(self.node)
         self.lock = threading.Lock()
         self.heard: dict[str, list[tuple[float, object]]] = {}
+        self._subscriptions: dict[str, object] = {}
         self._thread = threading.Thread(target=self.executor.spin, daemon=True)
         self._thread.start()
 
@@ -56,7 +57,14 @@ class Probe:
             with self.lock:
                 self.heard[topic].append((time.monotonic(), msg))
 
-        self.node.create_subscription(msg_type, topic, record, qos)
+        self._subscriptions[topic] = self.node.create_subscription(msg_type, topic, record, qos)
+
+    def wait_matched(self, topic: str, timeout_s: float = START_TIMEOUT_S) -> None:
+        """Wait until the subscription on topic has a matched publisher."""
+        deadline = time.monotonic() + timeout_s
+        while self._subscriptions[topic].get_publisher_count() < 1:
+            assert time.monotonic() < deadline, f"no publisher matched on {topic}"
+            time.sleep(0.02)
 
     def messages(self, topic: str, since: float = -math.inf) -> list[tuple[float, object]]:
         """(arrival time, msg) on topic that arrived at or after `since`."""

@@ -244,6 +244,7 @@ def test_a_planner_node_decides_against_a_replayed_recording(tmp_path: Path, pro
     scene = tmp_path / "scene.yaml"
     scene.write_text(make_scene("push-low", 3).to_yaml())
     procs(PLANNER + _ros_args(scene_file=scene, seed=3), 68, "planner")
+    probe.wait_matched(ros_io.CMD_VEL)  # or the first commands may go unheard
     topics = [ros_io.body_topic("object"), ros_io.TOOL_POSE, ros_io.JOINT_STATES]
     replay = subprocess.run([sys.executable, str(ROOT / "bringup_scripts" / "replay.py"),
                              str(mcap), "--domain", "68", "--topics", *topics,
