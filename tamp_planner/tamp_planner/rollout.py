@@ -222,15 +222,15 @@ class Rollouts:
         lengths = np.asarray(lengths, dtype=int)
         batch, n = controls.shape[:2]
         x0 = np.broadcast_to(x0, (batch, self.world.index.nstate))
-        groups = [np.flatnonzero(lengths == k) for k in np.unique(lengths)[::-1]]
+        kinds = [int(k) for k in np.unique(lengths)[::-1]]  # the lengths, longest first
+        groups = [np.flatnonzero(lengths == k) for k in kinds]
         batches = [self._batch(x0[rows], per_step(controls[rows, :k], steps_per_action,
                                                   settle_steps), b, rng)
-                   for rows, k in zip(groups, np.unique(lengths)[::-1], strict=True)]
+                   for rows, k in zip(groups, kinds, strict=True)]
         self._run(batches)
         boundaries = np.empty((batch, n + 1, x0.shape[1]))
         settled = np.empty((batch, x0.shape[1]))
-        for rows, states in zip(groups, (c.out for c in batches), strict=True):
-            k = int(lengths[rows[0]])
+        for rows, k, states in zip(groups, kinds, (c.out for c in batches), strict=True):
             ends = np.arange(1, k + 1) * steps_per_action - 1
             boundaries[rows, 0] = x0[rows]
             boundaries[rows, 1: k + 1] = states[:, ends]
