@@ -16,7 +16,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
-from tamp_planner.ros_io import SENSOR_QOS
+from tamp_planner.ros.interface import SENSOR_QOS
 
 START_TIMEOUT_S = 30.0  #: node start-up plus discovery, generous for a loaded machine
 
@@ -58,6 +58,10 @@ class Probe:
                 self.heard[topic].append((time.monotonic(), msg))
 
         self._subscriptions[topic] = self.node.create_subscription(msg_type, topic, record, qos)
+
+    def publisher_count(self, topic: str) -> int:
+        """Publishers matched (not just discovered) by the subscription to topic."""
+        return self._subscriptions[topic].get_publisher_count()
 
     def wait_matched(self, topic: str, timeout_s: float = START_TIMEOUT_S) -> None:
         """Wait until the subscription on topic has a matched publisher."""
