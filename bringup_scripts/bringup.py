@@ -67,8 +67,23 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--robot-ip", help="ur5: the robot controller's address")
     p.add_argument("--mocap-server", help="ur5: the Motive/NatNet server's address")
     p.add_argument("--calibration", help="ur5: calibration YAML")
-    p.add_argument("--json", action="store_true", help="print a JSON summary as the last line")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="a planner setting of tamp_planner.config (dt=0.5, physics.timestep="
+                        "0.01, ...) for the planner node; physics.* reach the sim bridge too")
+    p.add_argument("--json", action="store_true",
+                   help="print the run's record (EpisodeResult + mcap, robot, wall_time_s) "
+                        "as the last line")
     args = p.parse_args(argv)
+    from tamp_planner.config import parse_uncertainty
+
+    try:
+        parse_uncertainty(args.uncertainty)
+    except ValueError as exc:
+        p.error(f"--uncertainty: {exc}")
+    for item in args.param:
+        name, eq, value = item.partition("=")
+        if not eq or not name or not value:
+            p.error(f"--param wants NAME=VALUE, got {item!r}")
     if args.domain is not None and args.domain not in DOMAIN_IDS:
         p.error(f"--domain must be in {DOMAIN_IDS.start}..{DOMAIN_IDS.stop - 1}")
     if args.robot == "ur5" and not (args.robot_ip and args.mocap_server and args.calibration):
@@ -124,15 +139,19 @@ def _executable(name: str) -> str:
 def node_commands(args: argparse.Namespace, scene_file: Path) -> dict[str, list[str]]:
     """name -> command line of the execution node and the planner node."""
     sim_time = args.robot == "sim" and args.real_time_factor != 1.0
+    settings = [("-p", item.replace("=", ":=", 1)) for item in args.param]
+    physics = [pair for pair in settings if pair[1].startswith("physics.")]
     planner = [_executable("tamp-planner-node"), "--ros-args",
                "-p", f"scene_file:={scene_file}", "-p", f"planner:={args.planner}",
                "-p", f"uncertainty:={args.uncertainty}", "-p", f"seed:={args.seed}",
-               "-p", f"task:={args.task}", "-p", f"use_sim_time:={str(sim_time).lower()}"]
-    if args.robot == "sim":
+               "-p", f"use_sim_time:={str(sim_time).lower()}",
+               *(word for pair in settings for word in pair)]
+    if args.robot == "sim":  # the same seed: its execution streams (tamp_planner.streams)
         execution = [_executable("tamp-sim-bridge"), "--ros-args",
-                     "-p", f"scene_file:={scene_file}", "-p", f"seed:={args.seed + 1}",
+                     "-p", f"scene_file:={scene_file}", "-p", f"seed:={args.seed}",
                      "-p", f"uncertainty:={args.uncertainty}",
-                     "-p", f"real_time_factor:={args.real_time_factor}"]
+                     "-p", f"real_time_factor:={args.real_time_factor}",
+                     *(word for pair in physics for word in pair)]
         return {"tamp-sim-bridge": execution, "tamp-planner-node": planner}
     execution = [_executable("tamp-ur5-driver"), "--ros-args",
                  "-p", f"robot_ip:={args.robot_ip}", "-p", f"mocap_server:={args.mocap_server}",
@@ -162,16 +181,16 @@ class Supervisor:
         from rclpy.node import Node
         from rclpy.signals import SignalHandlerOptions
 
-        from tamp_planner import ros_io
-        from tamp_planner.ros_markers import status_from_msg
+        from tamp_planner.ros import interface
+        from tamp_planner.ros.markers import status_from_msg
 
-        self._rclpy, self._ros_io, self.watch = rclpy, ros_io, Watch()
+        self._rclpy, self._ros_io, self.watch = rclpy, interface, Watch()
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain,
                    signal_handler_options=SignalHandlerOptions.NO)
         self.node = Node("tamp_bringup", context=self.context, enable_rosout=False)
-        self.cmd_pub = self.node.create_publisher(ros_io.TwistStamped, ros_io.CMD_VEL,
-                                                  ros_io.COMMAND_QOS)
+        self.cmd_pub = self.node.create_publisher(interface.TwistStamped, interface.CMD_VEL,
+                                                  interface.COMMAND_QOS)
 
         def on_status(msg: Any) -> None:
             values = status_from_msg(msg)
@@ -179,8 +198,8 @@ class Supervisor:
                 self.watch.state = values.get("state", self.watch.state)
                 self.watch.values = values
 
-        self.node.create_subscription(DiagnosticArray, ros_io.STATUS, on_status,
-                                      ros_io.RELIABLE_QOS)
+        self.node.create_subscription(DiagnosticArray, interface.STATUS, on_status,
+                                      interface.RELIABLE_QOS)
         self._executor = SingleThreadedExecutor(context=self.context)
         self._executor.add_node(self.node)
         self._thread = threading.Thread(target=self._spin, daemon=True)
@@ -248,11 +267,11 @@ def _hold_until_recorded(sup: Supervisor, scene_file: Path, going: Callable[[], 
     """Start the planner only once the recorder hears the execution node's streams, so
     the MCAP holds the cell as it was before the first command. going(): False stops the
     wait (the execution node died, or an interrupt)."""
-    from tamp_planner import ros_io
+    from tamp_planner.ros import interface
     from tamp_planner.scene import load_scene
 
-    topics = [ros_io.JOINT_STATES, ros_io.TOOL_POSE] + [
-        ros_io.body_topic(o.name) for o in load_scene(scene_file).objects]
+    topics = [interface.JOINT_STATES, interface.TOOL_POSE] + [
+        interface.body_topic(o.name) for o in load_scene(scene_file).objects]
     missing = sup.wait_recorded(topics, timeout_s, going)
     if missing and going():
         print(f"bringup: warning: after {timeout_s:.0f} s the recorder still does not hear "
@@ -314,30 +333,48 @@ def run(args: argparse.Namespace) -> int:
     return report(args, outcome, reason, sup.watch, mcap, time.monotonic() - started)
 
 
+def run_record(args: argparse.Namespace, outcome: str, reason: str | None, watch: Watch,
+               mcap: Path, wall_s: float) -> dict[str, Any]:
+    """The run's record: the planner's EpisodeResult (the fields of `tamp episode --json`)
+    from its final status, or, where the run ended without one, what the status said so
+    far; plus the run's own fields robot, mcap and wall_time_s."""
+    from tamp_planner.config import parse_uncertainty
+    from tamp_planner.episode import EpisodeResult
+
+    values = watch.values
+    if "result" in values:
+        record = EpisodeResult.from_dict(json.loads(values["result"])).to_dict()
+    else:
+        total = float(values.get("elapsed_s", 0.0))
+        planning = float(values.get("planning_time_s", 0.0))
+        record = EpisodeResult(
+            task=args.task, planner=args.planner,
+            uncertainty_b=parse_uncertainty(args.uncertainty), seed=args.seed, success=False,
+            failure=reason if outcome == "aborted" else (reason or outcome),
+            n_actions=int(values.get("n_actions", 0)), action_speeds=[], total_time_s=total,
+            planning_time_s=planning, execution_time_s=total - planning,
+            scene="").to_dict()
+    record.update(robot=args.robot, mcap=str(mcap.resolve()), wall_time_s=round(wall_s, 2))
+    if outcome == "aborted":
+        record.update(success=False, failure=reason)
+    return record
+
+
 def report(args: argparse.Namespace, outcome: str, reason: str | None, watch: Watch,
            mcap: Path, wall_s: float) -> int:
-    """Print the run's summary (and JSON last line); return the exit status."""
-    values = watch.values
-    decisions = [float(t) for t in values.get("decision_times_s", "").split(",") if t]
-    summary = {
-        "success": outcome == "success", "failure": None if outcome == "success" else reason,
-        "n_actions": int(values.get("n_actions", 0)),
-        "total_time_s": float(values.get("elapsed_s", 0.0)),
-        "planning_time_s": float(values.get("planning_time_s", 0.0)),
-        "decision_times_s": decisions, "task": args.task, "planner": args.planner,
-        "uncertainty": args.uncertainty, "seed": args.seed, "robot": args.robot,
-        "mcap": str(mcap.resolve()), "wall_time_s": round(wall_s, 2),
-    }
-    word = "SUCCESS" if summary["success"] else f"FAILED ({summary['failure']})"
+    """Print the run's summary (and its record as the JSON last line); return the exit
+    status."""
+    record = run_record(args, outcome, reason, watch, mcap, wall_s)
+    word = "SUCCESS" if record["success"] else f"FAILED ({record['failure']})"
     print(f"{args.task} seed {args.seed}, {args.planner} on {args.robot}: {word}: "
-          f"{summary['n_actions']} actions, {summary['total_time_s']:.2f} s "
-          f"(planning {summary['planning_time_s']:.2f} s)")
-    print(f"recorded to {summary['mcap']}")
+          f"{record['n_actions']} actions, {record['total_time_s']:.2f} s "
+          f"(planning {record['planning_time_s']:.2f} s)")
+    print(f"recorded to {record['mcap']}")
     if args.json:
-        print(json.dumps(summary))
+        print(json.dumps(record))
     if outcome == "aborted":
         return 3
-    return 0 if summary["success"] else 1
+    return 0 if record["success"] else 1
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -31,7 +31,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-TOOL_POSE = "/ur5/tool_pose"  # the topic names of tamp_planner.ros_io (which needs rclpy)
+TOOL_POSE = "/ur5/tool_pose"  # the topic names of tamp_planner.ros.interface (which needs rclpy)
 JOINT_STATES = "/ur5/joint_states"
 PLAN = "/tamp/plan"
 STATUS = "/tamp/status"
@@ -40,7 +40,7 @@ MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 
 def body_topic(name: str) -> str:
-    """Motion-capture topic of a rigid body (as ros_io.body_topic)."""
+    """Motion-capture topic of a rigid body (as interface.body_topic)."""
     return f"/optitrack/{name}/pose"
 
 
@@ -81,14 +81,14 @@ class Recording:
 
 
 def planar(pose: Any) -> list[float]:
-    """[x, y, yaw] of a decoded geometry_msgs/Pose (yaw about z, as ros_io does)."""
+    """[x, y, yaw] of a decoded geometry_msgs/Pose (yaw about z, as interface does)."""
     p, q = pose.position, pose.orientation
     yaw = np.arctan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
     return [float(p.x), float(p.y), float(yaw)]
 
 
 def _status(msg: Any) -> dict[str, str]:
-    """The planner's values of a decoded /tamp/status message (as ros_markers does)."""
+    """The planner's values of a decoded /tamp/status message (as tamp_planner.ros.markers does)."""
     for s in msg.status:
         if s.name == "tamp_planner":
             return {kv.key: kv.value for kv in s.values}

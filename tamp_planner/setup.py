@@ -20,6 +20,6 @@ setup(
     python_requires=">=3.10",
     entry_points={"console_scripts": [
         "tamp = tamp_planner.cli:main",
-        "tamp-planner-node = tamp_planner.planner_node:main",
+        "tamp-planner-node = tamp_planner.ros.planner_node:main",
     ]},
 )

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from tamp_planner.config import CostWeights
-from tamp_planner.cost import edge_cost, push_terminal, trajectory_costs
+from tamp_planner.cost import edge_cost, trajectory_costs
+from tamp_planner.task import push_terminal
 from tamp_planner.world import World
 
 

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from tamp_planner import actions, tasks
+from tamp_planner import tasks
 from tamp_planner.actions import (
     CLEARANCE,
     _rotate,
@@ -21,6 +21,7 @@ from tamp_planner.actions import (
 )
 from tamp_planner.episode import run_episode
 from tamp_planner.scene import scene_from_dict
+from tamp_planner.task import task_of
 from tamp_planner.tasks import make_scene
 from tamp_planner.world import World
 
@@ -85,26 +86,23 @@ def test_from_behind_and_aside_the_push_goes_straight_in() -> None:
     state = _states(world)[-1]
     path = push_path(world, state)
     assert len(path) == 3
-    u = straight_line(world, state, 4, 0.5)
+    u = straight_line(world, state, 4, 0.5, task_of(world).path(world, state))
     speeds = np.linalg.norm(u[:, :2], axis=1)
     assert speeds[0] == pytest.approx(speeds.mean(), rel=0.1) and speeds[0] > 0.05
 
 
 @pytest.mark.parametrize("task", ["push-low", "push-high"])
 @pytest.mark.parametrize("seed", range(5))
-def test_single_rect_paths_and_candidates_are_unchanged(task: str, seed: int,
-                                                        monkeypatch: pytest.MonkeyPatch) -> None:
+def test_single_rect_paths_and_candidates_are_unchanged(task: str, seed: int) -> None:
     world = World(make_scene(task, seed))
     for state in _states(world):
         new_path = push_path(world, state)
         np.testing.assert_array_equal(new_path, _old_push_path(world, state))
         np.testing.assert_array_equal(push_direction(world, state),
                                       _old_push_direction(world, state))
-        new = get_action_sequences(world, state, 1, 10, 5, 0.5)
-        with monkeypatch.context() as m:
-            m.setattr(actions, "task_path",  # the candidates' path and facing, old way
-                      lambda w, x: (_old_push_path(w, x), _old_push_direction(w, x)))
-            old = get_action_sequences(world, state, 1, 10, 5, 0.5)
+        new = get_action_sequences(world, state, 1, 10, 5, 0.5, task_of(world).path(world, state))
+        old_path = (_old_push_path(world, state), _old_push_direction(world, state))
+        old = get_action_sequences(world, state, 1, 10, 5, 0.5, old_path)
         assert len(new) == len(old)
         for a, b in zip(new, old, strict=True):
             np.testing.assert_array_equal(a, b)

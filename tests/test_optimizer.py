@@ -8,7 +8,12 @@ from tamp_planner.actions import straight_line
 from tamp_planner.config import PlannerConfig
 from tamp_planner.optimizer import TrajectoryOptimizer, pad
 from tamp_planner.rollout import Rollouts
+from tamp_planner.task import task_of
 from tamp_planner.world import World
+
+
+def _line(world: World, x0: np.ndarray, n: int, dt: float) -> np.ndarray:
+    return straight_line(world, x0, n, dt, task_of(world).path(world, x0))
 
 
 def _rotated(u: np.ndarray, angle: float) -> np.ndarray:
@@ -29,7 +34,7 @@ def test_optimizer_lowers_the_cost_of_a_badly_aimed_push(push_high_world: World)
         pool = Rollouts(push_high_world)
         opt = TrajectoryOptimizer(push_high_world, pool, cfg)
         x0 = push_high_world.get_state()
-        seqs = [_rotated(straight_line(push_high_world, x0, n, cfg.dt), 0.35) for n in (3, 6)]
+        seqs = [_rotated(_line(push_high_world, x0, n, cfg.dt), 0.35) for n in (3, 6)]
         before = _initial_cost(opt, x0, seqs)
         result = opt.optimize(x0, seqs, np.random.default_rng(0))
         assert np.all(result.costs <= before)
@@ -47,7 +52,7 @@ def test_optimizer_stops_at_c_thresh_without_iterating(push_low_world: World) ->
     opt = TrajectoryOptimizer(push_low_world, pool, cfg)
     x0 = push_low_world.get_state()
     before = pool.steps_simulated
-    result = opt.optimize(x0, [straight_line(push_low_world, x0, 2, cfg.dt)],
+    result = opt.optimize(x0, [_line(push_low_world, x0, 2, cfg.dt)],
                           np.random.default_rng(0))
     assert result.iterations == 0
     assert pool.steps_simulated - before == 2 * cfg.steps_per_action + cfg.settle_steps
@@ -58,7 +63,7 @@ def test_same_rng_seed_gives_the_same_optimum(push_high_world: World, cfg: Plann
     pool = Rollouts(push_high_world)
     opt = TrajectoryOptimizer(push_high_world, pool, cfg)
     x0 = push_high_world.get_state()
-    seqs = [_rotated(straight_line(push_high_world, x0, 4, cfg.dt), 0.3)]
+    seqs = [_rotated(_line(push_high_world, x0, 4, cfg.dt), 0.3)]
     a = opt.optimize(x0, seqs, np.random.default_rng(5))
     b = opt.optimize(x0, seqs, np.random.default_rng(5))
     np.testing.assert_array_equal(a.controls, b.controls)

@@ -23,13 +23,14 @@ from mcap_ros2.decoder import DecoderFactory
 from sensor_msgs.msg import JointState
 
 from rostools import START_TIMEOUT_S, Probe, Starter, ros_env
-from tamp_planner import ros_io
-from tamp_planner.ros_markers import status_from_msg
+from tamp_planner.episode import run_episode
+from tamp_planner.ros import interface
+from tamp_planner.ros.markers import status_from_msg
 from tamp_planner.tasks import make_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 BRINGUP = [sys.executable, str(ROOT / "bringup_scripts" / "bringup.py")]
-PLANNER = [sys.executable, "-m", "tamp_planner.planner_node"]
+PLANNER = [sys.executable, "-m", "tamp_planner.ros.planner_node"]
 BRIDGE = [sys.executable, "-m", "tamp_sim_bridge.bridge_node"]
 
 
@@ -47,7 +48,7 @@ def _scene_file(tmp_path: Path, task: str = "push-low", seed: int = 3) -> Path:
 
 
 def _status(probe: Probe) -> list[tuple[float, dict[str, str]]]:
-    return [(t, status_from_msg(m)) for t, m in probe.messages(ros_io.STATUS)]
+    return [(t, status_from_msg(m)) for t, m in probe.messages(interface.STATUS)]
 
 
 def _wait(predicate, what: str, timeout_s: float = START_TIMEOUT_S) -> None:
@@ -67,6 +68,16 @@ def test_full_episode_over_ros_succeeds_and_is_recorded(tmp_path: Path) -> None:
     assert summary["success"] is True and summary["failure"] is None
     assert summary["n_actions"] >= 1 and len(summary["decision_times_s"]) == summary["n_actions"]
     assert summary["mcap"] == str(mcap.resolve())
+    # one loop: the in-process episode of the same scene and seed reports the same fields
+    local = run_episode(make_scene("push-low", 3), "tampc", 0.075, 3).to_dict()
+    assert set(summary) == set(local) | {"robot", "mcap", "wall_time_s"}
+    for key in ("task", "planner", "uncertainty_b", "seed", "scene"):
+        assert summary[key] == local[key], key
+    for key, value in local.items():
+        assert type(summary[key]) is type(value) or value is None, key
+    assert summary["total_time_s"] == pytest.approx(
+        summary["planning_time_s"] + summary["execution_time_s"])
+    assert len(summary["action_speeds"]) == summary["n_actions"]
     topics: dict[str, int] = {}
     with mcap.open("rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
@@ -75,10 +86,10 @@ def test_full_episode_over_ros_succeeds_and_is_recorded(tmp_path: Path) -> None:
             assert schema.encoding == "ros2msg" and channel.message_encoding == "cdr"
             assert "offered_qos_profiles" in channel.metadata
             topics[channel.topic] = topics.get(channel.topic, 0) + 1
-            if channel.topic == ros_io.STATUS:
+            if channel.topic == interface.STATUS:
                 last_status = status_from_msg(decoded)
-    for topic in (ros_io.body_topic("object"), ros_io.TOOL_POSE, ros_io.CMD_VEL,
-                  ros_io.STATUS, ros_io.PLAN, ros_io.JOINT_STATES):
+    for topic in (interface.body_topic("object"), interface.TOOL_POSE, interface.CMD_VEL,
+                  interface.STATUS, interface.PLAN, interface.JOINT_STATES):
         assert topics.get(topic, 0) > 0, (topic, topics)
     assert last_status["state"] == "success"
 
@@ -90,7 +101,7 @@ def test_a_node_that_dies_stops_the_run_and_is_named(tmp_path: Path) -> None:
                             env=ros_env(61))
     try:
         probe = Probe(61)
-        probe.listen(DiagnosticArray, ros_io.STATUS, ros_io.RELIABLE_QOS)
+        probe.listen(DiagnosticArray, interface.STATUS, interface.RELIABLE_QOS)
         _wait(lambda: any(s.get("state") == "running" for _, s in _status(probe)),
               "the episode to start")
         probe.close()
@@ -110,20 +121,20 @@ def test_planner_killed_mid_action_the_bridge_stops_the_gripper(tmp_path: Path, 
                                                               probe_on) -> None:
     scene = _scene_file(tmp_path, "push-low", 3)
     probe = probe_on(62)
-    probe.listen(JointState, ros_io.JOINT_STATES)
+    probe.listen(JointState, interface.JOINT_STATES)
     procs(BRIDGE + _ros_args(scene_file=scene, uncertainty="none"), 62, "bridge")
     planner = procs(PLANNER + _ros_args(scene_file=scene, planner="mpc"), 62, "planner")
 
     def speed(m: JointState) -> float:
         return math.hypot(m.velocity[0], m.velocity[1])
 
-    _wait(lambda: any(speed(m) > 0.01 for _, m in probe.messages(ros_io.JOINT_STATES)),
+    _wait(lambda: any(speed(m) > 0.01 for _, m in probe.messages(interface.JOINT_STATES)),
           "the planner's first action", timeout_s=60)
     planner.kill()
     t_kill = time.monotonic()
-    _wait(lambda: any(speed(m) < 1e-3 for _, m in probe.messages(ros_io.JOINT_STATES, t_kill)),
+    _wait(lambda: any(speed(m) < 1e-3 for _, m in probe.messages(interface.JOINT_STATES, t_kill)),
           "the gripper to stop", timeout_s=5)
-    t_stop = next(t for t, m in probe.messages(ros_io.JOINT_STATES, t_kill) if speed(m) < 1e-3)
+    t_stop = next(t for t, m in probe.messages(interface.JOINT_STATES, t_kill) if speed(m) < 1e-3)
     print(f"planner SIGKILL -> gripper stopped in {1000 * (t_stop - t_kill):.0f} ms")
     assert t_stop - t_kill < 0.2
 
@@ -137,9 +148,9 @@ class FakeMocap:
         self.scene = load_scene(scene_path)
         self.probe, self.mode = probe, "ok"
         node = probe.node
-        self.obj = node.create_publisher(PoseStamped, ros_io.body_topic("object"),
-                                         ros_io.SENSOR_QOS)
-        self.tool = node.create_publisher(PoseStamped, ros_io.TOOL_POSE, ros_io.SENSOR_QOS)
+        self.obj = node.create_publisher(PoseStamped, interface.body_topic("object"),
+                                         interface.SENSOR_QOS)
+        self.tool = node.create_publisher(PoseStamped, interface.TOOL_POSE, interface.SENSOR_QOS)
         node.create_timer(0.01, self.tick)
 
     def tick(self) -> None:
@@ -148,13 +159,13 @@ class FakeMocap:
         if self.mode == "nan":
             x = float("nan")
         if self.mode != "silent":
-            self.obj.publish(ros_io.planar_pose_msg(x, y, yaw, 0.04, stamp))
+            self.obj.publish(interface.planar_pose_msg(x, y, yaw, 0.04, stamp))
         gx, gy, gyaw = self.scene.gripper.pose
-        self.tool.publish(ros_io.planar_pose_msg(gx, gy, gyaw, 0.025, stamp))
+        self.tool.publish(interface.planar_pose_msg(gx, gy, gyaw, 0.025, stamp))
 
 
 def _zero_since(probe: Probe, t0: float) -> bool:
-    msgs = probe.messages(ros_io.CMD_VEL, t0)
+    msgs = probe.messages(interface.CMD_VEL, t0)
     return len(msgs) >= 3 and all(m.twist.linear.x == 0.0 and m.twist.linear.y == 0.0
                                   for _, m in msgs[-3:])
 
@@ -166,19 +177,19 @@ def test_bad_motion_capture_gives_zero_command_and_a_reason(tmp_path: Path, proc
     domain = 63 if mode == "nan" else 64
     scene = _scene_file(tmp_path, "push-low", 3)
     probe = probe_on(domain)
-    probe.listen(TwistStamped, ros_io.CMD_VEL, ros_io.COMMAND_QOS)
-    probe.listen(DiagnosticArray, ros_io.STATUS, ros_io.RELIABLE_QOS)
+    probe.listen(TwistStamped, interface.CMD_VEL, interface.COMMAND_QOS)
+    probe.listen(DiagnosticArray, interface.STATUS, interface.RELIABLE_QOS)
     mocap = FakeMocap(probe, scene)
     procs(PLANNER + _ros_args(scene_file=scene, planner="mpc"), domain, "planner")
     # the fake world never moves, so the planner keeps commanding its first push
-    _wait(lambda: any(abs(m.twist.linear.y) > 0 for _, m in probe.messages(ros_io.CMD_VEL)),
+    _wait(lambda: any(abs(m.twist.linear.y) > 0 for _, m in probe.messages(interface.CMD_VEL)),
           "a non-zero command", timeout_s=60)
     mocap.mode = mode
     t_bad = time.monotonic()
     _wait(lambda: _zero_since(probe, t_bad + 0.25), "a zero command stream", timeout_s=5)
     _wait(lambda: any(reason in s.get("reason", "") for t, s in _status(probe) if t > t_bad),
           f"a status saying {reason!r}", timeout_s=5)
-    first_zero = next(t for t, m in probe.messages(ros_io.CMD_VEL, t_bad)
+    first_zero = next(t for t, m in probe.messages(interface.CMD_VEL, t_bad)
                       if m.twist.linear.x == 0.0 and m.twist.linear.y == 0.0)
     print(f"{mode} motion capture -> zero command after {1000 * (first_zero - t_bad):.0f} ms")
     assert first_zero - t_bad < 0.4
@@ -216,7 +227,7 @@ def test_bringup_stops_cleanly_on_sigint(tmp_path: Path) -> None:
                             env=ros_env(66))
     try:
         probe = Probe(66)
-        probe.listen(DiagnosticArray, ros_io.STATUS, ros_io.RELIABLE_QOS)
+        probe.listen(DiagnosticArray, interface.STATUS, interface.RELIABLE_QOS)
         _wait(lambda: any(s.get("state") == "running" for _, s in _status(probe)), "running")
         probe.close()
         proc.send_signal(signal.SIGINT)
@@ -240,18 +251,18 @@ def test_a_planner_node_decides_against_a_replayed_recording(tmp_path: Path, pro
     assert done.returncode == 0, done.stdout + done.stderr
     recorded = json.loads(done.stdout.strip().splitlines()[-1])
     probe = probe_on(68)
-    probe.listen(TwistStamped, ros_io.CMD_VEL, ros_io.COMMAND_QOS)
+    probe.listen(TwistStamped, interface.CMD_VEL, interface.COMMAND_QOS)
     scene = tmp_path / "scene.yaml"
     scene.write_text(make_scene("push-low", 3).to_yaml())
     procs(PLANNER + _ros_args(scene_file=scene, seed=3), 68, "planner")
-    probe.wait_matched(ros_io.CMD_VEL)  # or the first commands may go unheard
-    topics = [ros_io.body_topic("object"), ros_io.TOOL_POSE, ros_io.JOINT_STATES]
+    probe.wait_matched(interface.CMD_VEL)  # or the first commands may go unheard
+    topics = [interface.body_topic("object"), interface.TOOL_POSE, interface.JOINT_STATES]
     replay = subprocess.run([sys.executable, str(ROOT / "bringup_scripts" / "replay.py"),
                              str(mcap), "--domain", "68", "--topics", *topics,
                              "--wait-subscribers", "1"],
                             capture_output=True, text=True, timeout=120, env=ros_env(68))
     assert replay.returncode == 0, replay.stderr
-    moving = [m for _, m in probe.messages(ros_io.CMD_VEL) if abs(m.twist.linear.y) > 0.01]
+    moving = [m for _, m in probe.messages(interface.CMD_VEL) if abs(m.twist.linear.y) > 0.01]
     assert moving, "the planner never commanded a push from the replayed poses"
     assert recorded["n_actions"] >= 1
 
@@ -272,8 +283,8 @@ def test_clutter_grasp_over_ros_closes_the_fingers_on_the_target(tmp_path: Path)
     with mcap.open("rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         for _s, channel, message, decoded in reader.iter_decoded_messages(
-                topics=[ros_io.JOINT_STATES, ros_io.CMD_VEL]):
-            if channel.topic == ros_io.CMD_VEL:
+                topics=[interface.JOINT_STATES, interface.CMD_VEL]):
+            if channel.topic == interface.CMD_VEL:
                 commanded.append(message.log_time)
             else:
                 heard.append(message.log_time)
@@ -288,12 +299,34 @@ def test_clutter_grasp_over_ros_closes_the_fingers_on_the_target(tmp_path: Path)
 
 @pytest.mark.parametrize("task", ["push", "clutter"])
 def test_the_planner_nodes_parameter_defaults_are_the_tasks_config(task: str) -> None:
-    from tamp_planner.config import task_config
-    from tamp_planner.planner_node import _config_defaults, config_from_values
+    from tamp_planner.config import flat_settings
+    from tamp_planner.ros.params import ParamError, parse_params, planner_config
+    from tamp_planner.ros.planner_node import PlannerNodeParams
+    from tamp_planner.task import task_of
 
-    expected = task_config(task)
-    values = _config_defaults(expected)
-    assert config_from_values(values) == expected  # None settings survive as 0
+    expected = task_of(task).config()
+    values = {k: 0 if v is None else v for k, v in flat_settings(expected).items()}
+    p = parse_params(PlannerNodeParams, {"scene_file": "s.yaml", **values})
+    assert planner_config(task_of(task).config, p.settings) == expected  # None survives as 0
     assert (values["physics.noise_reach"] == 0.0) == (expected.physics.noise_reach is None)
-    with pytest.raises(ValueError, match="physics.noise_reach"):
-        config_from_values({**values, "physics.noise_reach": -1.0})
+    bad = parse_params(PlannerNodeParams, {"scene_file": "s.yaml", "physics.noise_reach": -1.0})
+    with pytest.raises(ParamError, match="physics.noise_reach") as err:
+        planner_config(task_of(task).config, bad.settings)
+    assert err.value.name == "physics.noise_reach"
+
+
+NODES = {"tamp-planner-node": "tamp_planner.ros.planner_node",
+         "tamp-sim-bridge": "tamp_sim_bridge.bridge_node",
+         "tamp-ur5-driver": "tamp_ur5_driver.driver_node"}
+
+
+@pytest.mark.parametrize("node", NODES)
+@pytest.mark.parametrize(("args", "needle"), [(["-p"], "bad ROS arguments"),
+                                              (["-p", "warp_drive:=1"], "warp_drive")])
+def test_every_node_refuses_bad_arguments_in_one_line(node: str, args: list[str],
+                                                      needle: str) -> None:
+    done = subprocess.run([sys.executable, "-m", NODES[node], "--ros-args", *args],
+                          capture_output=True, text=True, timeout=60, env=ros_env(67))
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2 and len(lines) == 1, done.stderr
+    assert lines[0].startswith(f"{node}: error:") and needle in lines[0], lines

@@ -26,7 +26,7 @@ from std_msgs.msg import Float64
 
 from rostools import START_TIMEOUT_S, Probe, Starter, ros_env, wait_matched
 from tamp_planner.config import PlannerConfig
-from tamp_planner.ros_io import (
+from tamp_planner.ros.interface import (
     CLOCK,
     CMD_VEL,
     COMMAND_QOS,

@@ -35,7 +35,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from rostools import START_TIMEOUT_S, Probe, Starter, ros_env, wait_matched
-from tamp_planner.ros_io import (
+from tamp_planner.ros.interface import (
     CMD_VEL,
     COMMAND_QOS,
     FRAME,

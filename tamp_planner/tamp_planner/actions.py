@@ -23,7 +23,6 @@ import math
 
 import numpy as np
 
-from .grasp import approach_path
 from .scene import Table
 from .world import NU, World
 
@@ -60,7 +59,7 @@ def _rotate(v: np.ndarray, angle: float) -> np.ndarray:
     return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
 
 
-def _unit(v: np.ndarray) -> np.ndarray:
+def unit(v: np.ndarray) -> np.ndarray:
     """v (2,) scaled to length 1; +y for a zero vector."""
     dist = float(np.linalg.norm(v))
     return v / dist if dist > 1e-9 else np.array([0.0, 1.0])
@@ -133,14 +132,14 @@ def push_direction(world: World, state: np.ndarray) -> np.ndarray:
     """Unit vector (2,) from the target to the next point of its route: the goal centre,
     or the next corner waypoint (table frame)."""
     route = push_route(world, state)
-    return _unit(route[1] - route[0])
+    return unit(route[1] - route[0])
 
 
 def _push_leg(world: World, grip: np.ndarray, start: np.ndarray, yaw: float,
               end: np.ndarray) -> np.ndarray:
     """Waypoints (k, 2) of one leg: the gripper, from `grip`, pushes the target (centre
     `start`, yaw in rad) straight to `end`, going round it first unless it is behind it (m)."""
-    d = _unit(end - start)
+    d = unit(end - start)
     side_dir = np.array([-d[1], d[0]])
     along_ext = object_extent(world, world.target_index, _rotate(d, -yaw))
     side_ext = object_extent(world, world.target_index, _rotate(side_dir, -yaw))
@@ -201,15 +200,6 @@ def facing_yaw(direction: np.ndarray) -> float:
     return math.atan2(-direction[0], direction[1])
 
 
-def task_path(world: World, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The candidates' path for the scene's task: waypoints (k, 2) and the planar unit
-    direction (2,) the gripper should face along it (push: the push; clutter: the target)."""
-    if world.scene.task == "clutter":
-        return approach_path(world, state)
-    route = push_route(world, state)  # once: on a union of rectangles it is a small search
-    return push_path(world, state, route), _unit(route[1] - route[0])
-
-
 def _yaw_rate(world: World, state: np.ndarray, facing: np.ndarray, duration: float) -> float:
     """Constant yaw rate (rad/s) turning the gripper to face `facing` within duration (s)."""
     yaw = float(world.gripper_pose(state)[2])
@@ -217,11 +207,14 @@ def _yaw_rate(world: World, state: np.ndarray, facing: np.ndarray, duration: flo
     return turn / duration
 
 
-def straight_line(world: World, state: np.ndarray, n: int, dt: float,
-                  path: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
-    """(n, NU) constant-speed velocities along the task's path (default: `task_path`) in
-    n actions of dt, turning the gripper to face the push (or the target)."""
-    waypoints, facing = task_path(world, state) if path is None else path
+Path = tuple[np.ndarray, np.ndarray]  #: waypoints (k, 2) (m) and the facing direction (2,)
+
+
+def straight_line(world: World, state: np.ndarray, n: int, dt: float, path: Path
+                  ) -> np.ndarray:
+    """(n, NU) constant-speed velocities along the task's path (`Task.path`) in n actions of
+    dt, turning the gripper to face the push (or the target)."""
+    waypoints, facing = path
     u = np.zeros((n, NU))
     u[:, :2] = along_path(waypoints, n, dt)
     u[:, 2] = _yaw_rate(world, state, facing, n * dt)
@@ -236,18 +229,18 @@ def _opening_rate(world: World, state: np.ndarray, duration: float) -> float:
 
 
 def get_action_sequences(world: World, state: np.ndarray, n_min: int, n_max: int,
-                         n_candidates: int, dt: float) -> list[np.ndarray]:
-    """Alg. 2: N sequences from n_min to n_max actions, fastest first. Each is (n^k, NU)."""
-    path = task_path(world, state)
+                         n_candidates: int, dt: float, path: Path) -> list[np.ndarray]:
+    """Alg. 2: N sequences from n_min to n_max actions along the task's path, fastest
+    first. Each is (n^k, NU)."""
     return [straight_line(world, state, n_actions(k, n_min, n_max, n_candidates), dt, path)
             for k in range(n_candidates)]
 
 
 def quasi_static_sequence(world: World, state: np.ndarray, speed: float, horizon: int,
-                          dt: float) -> np.ndarray:
-    """MPC's initial sequence (Sec. 7): the push path at the quasi-static speed, at most
+                          dt: float, path: Path) -> np.ndarray:
+    """MPC's initial sequence (Sec. 7): the task's path at the quasi-static speed, at most
     `horizon` actions; fewer (and a little slower) when the path is shorter."""
-    waypoints, facing = task_path(world, state)
+    waypoints, facing = path
     length = float(np.linalg.norm(np.diff(waypoints, axis=0), axis=1).sum())
     n_full = max(1, math.ceil(length / (speed * dt)))
     n = int(min(horizon, n_full))

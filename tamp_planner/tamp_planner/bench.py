@@ -36,9 +36,10 @@ import mujoco
 import mujoco.rollout
 import numpy as np
 
-from .config import PlannerConfig, task_config
+from .config import PlannerConfig
 from .planners import Decision, make_planner
 from .rollout import Rollouts
+from .task import task_of
 from .tasks import make_scene
 from .world import World
 
@@ -173,7 +174,7 @@ def run_workload(w: Workload, repeats: int, cfg: PlannerConfig | None = None,
     over all repeats x tries; `paired` holds the per-repeat least times (s) and steps the
     ratios are taken over."""
     nthread = os.cpu_count() or 1
-    cfg = (cfg or task_config(make_scene(w.task, w.seed).task)).replace(nthread=nthread)
+    cfg = (cfg or task_of(make_scene(w.task, w.seed)).config()).replace(nthread=nthread)
     runs = paired_runs(w, cfg, repeats, tries)
     every = np.array(runs["every_decision_s"])
     t, bare = np.array(runs["decision_s"]), np.array(runs["bare_s"])

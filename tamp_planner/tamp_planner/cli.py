@@ -13,20 +13,17 @@ Exit status of `episode`: 0 success, 1 failure, 2 bad flag or scene file.
 
 from __future__ import annotations
 
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen snapshots; before mujoco is imported
-
-import argparse  # noqa: E402
-import json  # noqa: E402
-import sys  # noqa: E402
+import argparse
+import json
+import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from .config import TIME_LIMIT_S, UNCERTAINTY_LEVELS, parse_uncertainty, task_config
+from .config import TIME_LIMIT_S, UNCERTAINTY_LEVELS, parse_uncertainty
 from .episode import EpisodeResult, run_episode
 from .planners import PLANNERS
 from .scene import Scene, SceneError, load_scene
+from .task import task_of
 from .tasks import GENERATORS, make_scene
 
 
@@ -235,7 +232,7 @@ def _episode(args: argparse.Namespace) -> int:
     if not args.time_limit > 0:
         print("tamp: error: --time-limit must be > 0", file=sys.stderr)
         return 2
-    result = run_episode(scene, args.planner, args.uncertainty, args.seed, task_config(scene.task),
+    result = run_episode(scene, args.planner, args.uncertainty, args.seed, task_of(scene).config(),
                          time_limit_s=args.time_limit, on_action=on_action)
     print(json.dumps(result.to_dict()) if args.json else _summary(result))
     if args.render:

@@ -196,6 +196,16 @@ class PlannerConfig:
         return dataclasses.replace(self, **changes)
 
 
+def flat_settings(cfg: PlannerConfig) -> dict[str, object]:
+    """Every setting of cfg by its flat name (`dt`, `weights.w_edge`, `physics.timestep`)."""
+    out: dict[str, object] = {}
+    for prefix, obj in (("", cfg), ("weights.", cfg.weights), ("physics.", cfg.physics)):
+        for f in dataclasses.fields(obj):
+            if f.name not in ("weights", "physics"):
+                out[prefix + f.name] = getattr(obj, f.name)
+    return out
+
+
 def config_from_overrides(overrides: dict[str, object]) -> PlannerConfig:
     """Build a PlannerConfig from flat `name=value` overrides, rejecting unknown names.
 
@@ -213,20 +223,3 @@ def config_from_overrides(overrides: dict[str, object]) -> PlannerConfig:
             raise ValueError(f"unknown planner setting {key!r}")
         {"": top, "weights": weights, "physics": physics}[group][name] = value
     return PlannerConfig(weights=CostWeights(**weights), physics=PhysicsConfig(**physics), **top)
-
-
-#: Per-task changes to the defaults, by scene task, in the flat names of
-#: `config_from_overrides`. chosen for clutter: a clutter physics step costs 6-10x a push
-#: step (up to 8 objects, ~30 contacts), and with the push settings a decision took 5-20 s
-#: on 2 cores. A 10 ms step halves that; against a 1 ms reference its planning error on
-#: clutter pushes is of the same order as 5 ms's (tests/test_physics_accuracy.py): many
-#: contacts make the outcome chaotic at any step. I_max 3 halves it again.
-TASK_DEFAULTS: dict[str, dict[str, object]] = {
-    "clutter": {"physics.timestep": 0.01, "physics.noise_reach": 0.15, "i_max": 3},
-}
-
-
-def task_config(task: str, **overrides: object) -> PlannerConfig:
-    """The default PlannerConfig of a scene task (push, clutter), with flat overrides on top
-    (`nthread=2`, `physics.timestep=0.005`, ...)."""
-    return config_from_overrides({**TASK_DEFAULTS.get(task, {}), **overrides})

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import CostWeights
-from .grasp import grasp_terminal
+from .task import task_of
 from .world import World
 
 #: Cap on d_P (m) inside the exponential, so a dropped object's cost stays finite. chosen:
@@ -56,24 +56,6 @@ def edge_cost(world: World, positions: np.ndarray, w: CostWeights) -> np.ndarray
     return cost.sum(axis=-1)
 
 
-def push_terminal(world: World, states: np.ndarray) -> np.ndarray:
-    """(R_o - R_g)^2 outside the goal circle, 0 inside; states (..., nstate) -> (...,)."""
-    goal = world.scene.goal
-    xy = world.object_positions(states)[..., world.target_index, :2]
-    r_o = np.linalg.norm(xy - np.array(goal.center), axis=-1)
-    return np.maximum(r_o - goal.radius, 0.0) ** 2
-
-
-def terminal_cost(world: World, states: np.ndarray, w: CostWeights) -> np.ndarray:
-    """The task's terminal cost L_f (unweighted by w_f) for states (..., nstate): the push
-    goal's, or the grasp's d_T^2 + w_phi*phi_T^2."""
-    if world.scene.task == "push":
-        return push_terminal(world, states)
-    if world.scene.task == "clutter":
-        return grasp_terminal(world, states, w.w_phi)
-    raise ValueError(f"no terminal cost for task {world.scene.task!r}")
-
-
 def trajectory_costs(world: World, boundaries: np.ndarray, lengths: np.ndarray,
                      w: CostWeights, terminal_states: np.ndarray | None = None,
                      with_terminal: bool = True) -> Costs:
@@ -104,7 +86,7 @@ def trajectory_costs(world: World, boundaries: np.ndarray, lengths: np.ndarray,
     if with_terminal:
         final = boundaries[np.arange(batch), lengths]
         last = np.clip(lengths - 1, 0, n - 1)
-        term[np.arange(batch), last] = w.w_final * terminal_cost(world, final, w)
+        term[np.arange(batch), last] = w.w_final * task_of(world).terminal(world, final, w)
     terms["terminal"] = term
     per_action = sum(terms.values())
     per_action = np.where(np.isfinite(per_action), per_action, np.inf)

@@ -1,30 +1,33 @@
-"""A closed-loop episode in one process: planning world + stochastic execution world.
+"""The closed-loop episode: one loop for every side, in-process or over ROS.
 
-The planner decides on its own planning world (deterministic optimizer, stochastic
-evaluation with its own random stream). The chosen action runs for dt on a separate
-execution world with velocity noise from another stream, then the objects settle for
-t_rest (longer, up to MAX_SETTLE_S, if they are still moving) before the next decision.
+`run_loop` observes, judges, decides, executes and repeats, with a planner (the policy)
+and an `Execution` (where actions run and states come from) behind small interfaces.
+In-process the execution is `Executor`, a separate stochastic MuJoCo world; over ROS it
+is the topics (`tamp_planner.ros.execution`): poses in, commands out. Both give the same
+rules and the same `EpisodeResult`.
 
-Outcomes: success = the target's centre inside the goal circle with every object at
-rest (push), or the target held by the closed fingers (clutter: once it rests in the
-hand, the fingers close, see `grasp`); failure "dropped" = an object's centre left the
-table top or it fell; "grasp_missed" = the fingers closed without holding the target;
-"timeout" = planning plus execution time passed the limit (180 s, Sec. 8.1).
+The rules (Sec. 8.1): success = the task's target in place (push: inside the goal circle;
+clutter: held by the closed fingers after the scripted grasp) with every object at rest,
+within the time limit; "dropped" = an object's centre left the table top or it fell;
+the task's final failure ("grasp_missed") = its final step did not hold; "timeout" =
+planning plus execution time reached the limit (180 s) first. A goal reached after the
+limit is a timeout.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
+from typing import Protocol
 
 import numpy as np
 
-from .config import TIME_LIMIT_S, PlannerConfig, task_config
-from .cost import push_terminal
-from .grasp import close_action, close_duration, grasp_errors, holds, in_hand
-from .planners import Decision, make_planner
+from .config import TIME_LIMIT_S, PlannerConfig
+from .planners import Decision, Planner, make_planner
 from .rollout import Rollouts
 from .scene import Scene
+from .streams import episode_streams
+from .task import Task, task_of
 from .world import NU, World
 
 REST_SPEED = 0.01  #: m/s; below this an object counts as at rest. chosen.
@@ -34,7 +37,8 @@ FALL_DEPTH = 0.02  #: an object this far (m) below its resting height has fallen
 
 @dataclass
 class EpisodeResult:
-    """What `tamp episode --json` prints. Times in s, speeds in m/s."""
+    """The record of one episode, in-process or over ROS (`tamp episode --json`,
+    `bringup.py --json`). Times in s, speeds in m/s; total = planning + execution."""
 
     task: str
     planner: str
@@ -56,6 +60,42 @@ class EpisodeResult:
         """Plain dict for JSON."""
         return asdict(self)
 
+    @classmethod
+    def from_dict(cls, d: dict) -> EpisodeResult:
+        """The record of `to_dict` (unknown keys are an error)."""
+        return cls(**d)
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What the execution side shows the planner: a planning-world state (nstate,) at rest
+    synced from the observations, and the objects' observed centre heights (D,) (m; None
+    where the state's own heights are the observation)."""
+
+    state: np.ndarray
+    heights: np.ndarray | None = None
+
+
+class Execution(Protocol):
+    """The execution side of an episode."""
+
+    def begin(self) -> None:
+        """Wait until the episode can start (over ROS: every body observed and at rest)."""
+
+    def observe(self) -> Observation:
+        """The current (resting) observation."""
+
+    def execute(self, action: np.ndarray) -> float:
+        """Run one action (NU,) for dt, then let things settle; returns the time (s)."""
+
+    def final_step(self, action: np.ndarray, seconds: float) -> float:
+        """Hold action (NU,) for `seconds` with the arm still (the grasp), then settle;
+        returns the time (s)."""
+
+
+class Interrupted(Exception):
+    """The execution side was stopped before the episode ended (a node shutting down)."""
+
 
 def dropped_objects(world: World, state: np.ndarray,
                     heights: np.ndarray | None = None) -> list[str]:
@@ -74,18 +114,8 @@ def dropped(world: World, state: np.ndarray) -> bool:
 
 
 def goal_distance(world: World, state: np.ndarray) -> float:
-    """How far (m) the target is from done: outside the goal circle (push; 0 inside), or
-    from the hand point (clutter, d_T)."""
-    if world.scene.task == "clutter":
-        return float(grasp_errors(world, state)[0])
-    return float(np.sqrt(push_terminal(world, state)))
-
-
-def ready(world: World, state: np.ndarray) -> bool:
-    """The task is done (push) or ready for the grasp (clutter), with everything at rest."""
-    if world.scene.task == "clutter":
-        return in_hand(world, state) and at_rest(world, state)
-    return goal_distance(world, state) == 0.0 and at_rest(world, state)
+    """How far (m) the target is from done (the task's `goal_distance`)."""
+    return task_of(world).goal_distance(world, state)
 
 
 def at_rest(world: World, state: np.ndarray) -> bool:
@@ -93,25 +123,120 @@ def at_rest(world: World, state: np.ndarray) -> bool:
     return bool(np.all(world.object_speeds(state) < REST_SPEED))
 
 
-def judge(world: World, state: np.ndarray) -> str | None:
+def ready(world: World, state: np.ndarray) -> bool:
+    """The task's target is in place (done, or ready for its final step), all at rest."""
+    return task_of(world).in_place(world, state) and at_rest(world, state)
+
+
+def judge(world: World, obs: Observation) -> str | None:
     """After an action: 'dropped', 'ready' (see `ready`) or None (carry on)."""
-    if dropped(world, state):
+    if dropped_objects(world, obs.state, obs.heights):
         return "dropped"
-    return "ready" if ready(world, state) else None
+    return "ready" if ready(world, obs.state) else None
 
 
-def grasp_verdict(world: World, state: np.ndarray) -> str:
-    """The outcome once ready (after the grasp, for clutter): 'success', 'dropped' or
-    'grasp_missed'."""
-    if dropped(world, state):
+def final_verdict(world: World, obs: Observation) -> str:
+    """The outcome once ready (after the final step, if the task has one): 'success',
+    'dropped' or the task's final failure ('grasp_missed')."""
+    if dropped_objects(world, obs.state, obs.heights):
         return "dropped"
-    if world.scene.task == "clutter" and not holds(world, state):
-        return "grasp_missed"
-    return "success"
+    task = task_of(world)
+    return "success" if task.holds(world, obs.state) else task.final_failure
+
+
+@dataclass
+class Progress:
+    """The running totals of an episode (s)."""
+
+    speeds: list[float] = field(default_factory=list)
+    decisions: list[float] = field(default_factory=list)
+    planning_s: float = 0.0
+    execution_s: float = 0.0
+
+    @property
+    def total_s(self) -> float:
+        """Planning plus execution (s)."""
+        return self.planning_s + self.execution_s
+
+
+@dataclass(frozen=True)
+class Names:
+    """What names an episode in its record."""
+
+    task: str  #: the generator (push-low, ...) or the scene's task
+    planner: str
+    uncertainty_b: float
+    seed: int
+    scene: str
+
+    @classmethod
+    def of(cls, scene: Scene, planner: str, b: float, seed: int) -> Names:
+        """The names of an episode of `scene`."""
+        return cls(str(scene.meta.get("generator", scene.task)), planner, float(b), seed,
+                   scene.name)
+
+
+def _step(task: Task, world: World, cfg: PlannerConfig, execution: Execution,
+          obs: Observation, progress: Progress, time_limit_s: float
+          ) -> tuple[str | None, Observation]:
+    """Judge an observation; on 'ready' run the task's final step and judge again.
+    Returns (outcome or None to carry on, the last observation)."""
+    verdict = judge(world, obs)
+    if verdict != "dropped" and progress.total_s >= time_limit_s:
+        return "timeout", obs  # success counts only within the limit (Sec. 8.1)
+    if verdict != "ready":
+        return verdict, obs
+    final = task.final_step(world, cfg)
+    if final is not None:
+        progress.execution_s += execution.final_step(*final)
+        obs = execution.observe()
+    return final_verdict(world, obs), obs
+
+
+def run_loop(world: World, policy: Planner, execution: Execution, cfg: PlannerConfig,
+             names: Names, time_limit_s: float = TIME_LIMIT_S,
+             on_decision: Callable[[Decision, Observation, Progress], None] | None = None,
+             on_action: Callable[[int, Decision, np.ndarray], None] | None = None,
+             ) -> EpisodeResult:
+    """The episode: observe, judge, decide, execute, until an outcome.
+
+    world: the planner's world (judging uses its geometry); on_decision(decision, obs,
+    progress) runs after each decision, before its execution; on_action(i, decision,
+    state_after) after each executed action. Raises Interrupted if the execution stops.
+    """
+    task = task_of(world)
+    progress = Progress()
+    execution.begin()
+    obs = execution.observe()
+    while True:
+        outcome, obs = _step(task, world, cfg, execution, obs, progress, time_limit_s)
+        if outcome is not None:
+            break
+        decision = policy.decide(obs.state)
+        progress.planning_s += decision.decision_time_s
+        progress.decisions.append(decision.decision_time_s)
+        if on_decision is not None:
+            on_decision(decision, obs, progress)
+        progress.execution_s += execution.execute(decision.action)
+        progress.speeds.append(decision.speed)
+        obs = execution.observe()
+        if on_action is not None:
+            on_action(len(progress.speeds), decision, obs.state)
+    return EpisodeResult(
+        task=names.task, planner=names.planner, uncertainty_b=names.uncertainty_b,
+        seed=names.seed, success=outcome == "success",
+        failure=None if outcome == "success" else outcome, n_actions=len(progress.speeds),
+        action_speeds=[round(s, 4) for s in progress.speeds], total_time_s=progress.total_s,
+        planning_time_s=progress.planning_s, execution_time_s=progress.execution_s,
+        decision_times_s=progress.decisions,
+        final_goal_distance_m=task.goal_distance(world, obs.state), scene=names.scene,
+        dropped_objects=dropped_objects(world, obs.state, obs.heights),
+    )
 
 
 class Executor:
-    """The stochastic execution world: runs an action for dt, then lets things settle."""
+    """The in-process execution side: a stochastic MuJoCo world that runs an action for
+    dt, then lets things settle (t_rest, longer up to MAX_SETTLE_S while still moving)."""
 
     def __init__(self, scene: Scene, cfg: PlannerConfig, b: float,
                  rng: np.random.Generator) -> None:
@@ -119,6 +244,13 @@ class Executor:
         self.cfg, self.b, self.rng = cfg, b, rng
         self.rollouts = Rollouts(self.world, nthread=1)
         self.state = self.world.get_state()
+
+    def begin(self) -> None:
+        """Nothing to wait for: the world starts at rest."""
+
+    def observe(self) -> Observation:
+        """The world's own state: the planner sees it exactly."""
+        return Observation(self.state)
 
     def execute(self, action: np.ndarray) -> float:
         """Apply one action; returns the simulated execution time (s) it took."""
@@ -129,23 +261,22 @@ class Executor:
         self.state = settled[0]
         return self._settle(cfg.dt + cfg.t_rest)
 
-    def grasp(self) -> float:
-        """Close the fingers on what is in the hand; returns the time (s) it took."""
-        cfg = self.cfg
-        seconds = close_duration(self.world, cfg.max_finger_speed)
-        steps = round(seconds / cfg.physics.timestep)
-        ctrl = np.broadcast_to(close_action(cfg.max_finger_speed), (1, steps, NU))
+    def final_step(self, action: np.ndarray, seconds: float) -> float:
+        """Hold action (the grasp) for `seconds`; returns the time (s) it took."""
+        h = self.world.physics.timestep
+        steps = round(seconds / h)
+        ctrl = np.broadcast_to(action, (1, steps, NU))
         self.state = self.rollouts.run(self.state, ctrl, self.b, self.rng)[0, -1]
-        return steps * cfg.physics.timestep
+        return steps * h
 
     def _settle(self, elapsed: float) -> float:
         """Let still-moving objects settle (up to MAX_SETTLE_S more); returns the time (s)."""
-        cfg = self.cfg
-        chunk = max(1, round(0.1 / cfg.physics.timestep))
+        cfg, h = self.cfg, self.world.physics.timestep
+        chunk = max(1, round(0.1 / h))
         while not at_rest(self.world, self.state) and elapsed < cfg.dt + cfg.t_rest + MAX_SETTLE_S:
             states = self.rollouts.run(self.state, np.zeros((1, chunk, NU)))
             self.state = states[0, -1]
-            elapsed += chunk * cfg.physics.timestep
+            elapsed += chunk * h
         return elapsed
 
     def close(self) -> None:
@@ -157,49 +288,20 @@ def run_episode(scene: Scene, planner: str, b: float, seed: int,
                 cfg: PlannerConfig | None = None, time_limit_s: float = TIME_LIMIT_S,
                 on_action: Callable[[int, Decision, np.ndarray], None] | None = None,
                 ) -> EpisodeResult:
-    """Run one closed-loop episode and return its outcome.
+    """Run one closed-loop episode in this process and return its outcome.
 
-    The planner's evaluation assumes the same uncertainty b as the execution world.
-    Random streams for planner and execution are both derived from `seed`.
-    on_action(i, decision, state_after) is called after each executed action.
+    The planner's evaluation assumes the same uncertainty b as the execution world. The
+    planner and execution streams come from `episode_streams(seed)`. on_action(i,
+    decision, state_after) is called after each executed action.
     """
-    cfg = cfg or task_config(scene.task)
-    plan_rng, exec_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+    cfg = cfg or task_of(scene).config()
+    streams = episode_streams(seed)
     plan_world = World(scene, cfg.physics)
-    agent = make_planner(planner, plan_world, cfg, b, plan_rng)
-    executor = Executor(scene, cfg, b, exec_rng)
-    speeds: list[float] = []
-    decisions: list[float] = []
-    planning = execution = 0.0
-    failure: str | None = None
-    success = False  # set with failure when the loop ends
+    agent = make_planner(planner, plan_world, cfg, b, streams.planner)
+    executor = Executor(scene, cfg, b, streams.execution)
     try:
-        while True:
-            decision = agent.decide(executor.state)
-            planning += decision.decision_time_s
-            decisions.append(decision.decision_time_s)
-            execution += executor.execute(decision.action)
-            speeds.append(decision.speed)
-            if on_action is not None:
-                on_action(len(speeds), decision, executor.state)
-            verdict = judge(executor.world, executor.state)
-            if verdict != "dropped" and planning + execution >= time_limit_s:
-                verdict = "timeout"  # success counts only within the limit (Sec. 8.1)
-            if verdict == "ready":
-                if scene.task == "clutter":
-                    execution += executor.grasp()
-                verdict = grasp_verdict(executor.world, executor.state)
-            if verdict is not None:
-                success, failure = verdict == "success", None if verdict == "success" else verdict
-                break
+        return run_loop(plan_world, agent, executor, cfg, Names.of(scene, planner, b, seed),
+                        time_limit_s, on_action=on_action)
     finally:
         agent.close()
         executor.close()
-    return EpisodeResult(
-        task=str(scene.meta.get("generator", scene.task)), planner=planner,
-        uncertainty_b=b, seed=seed, success=success, failure=failure, n_actions=len(speeds),
-        action_speeds=[round(s, 4) for s in speeds], total_time_s=planning + execution,
-        planning_time_s=planning, execution_time_s=execution, decision_times_s=decisions,
-        final_goal_distance_m=goal_distance(executor.world, executor.state), scene=scene.name,
-        dropped_objects=dropped_objects(executor.world, executor.state),
-    )

@@ -16,6 +16,7 @@ from .config import PlannerConfig
 from .cost import trajectory_costs
 from .optimizer import Optimized, TrajectoryOptimizer
 from .rollout import Rollouts
+from .task import task_of
 from .world import NU, World
 
 PLANNERS = ("tampc", "uampc", "mpc")
@@ -45,21 +46,21 @@ class Decision:
         return float(np.linalg.norm(self.action[:2]))
 
 
-class _Base:
+class Planner:
     """Shared plumbing: a planning world, its rollout pool, the optimizer, an rng."""
 
     name = "base"
 
     def __init__(self, world: World, cfg: PlannerConfig, b: float,
                  rng: np.random.Generator, rollouts: Rollouts | None = None) -> None:
+        if cfg.physics != world.physics:
+            raise ValueError("the planner's settings and its planning world disagree on the "
+                             f"physics: {cfg.physics} against {world.physics}")
         self.world, self.cfg, self.b, self.rng = world, cfg, float(b), rng
+        self.task = task_of(world)
         self.rollouts = rollouts or Rollouts(world, cfg.nthread)
         self.optimizer = TrajectoryOptimizer(world, self.rollouts, cfg)
         self._warm: np.ndarray | None = None
-
-    def reset(self) -> None:
-        """Forget the warm start (a new episode)."""
-        self._warm = None
 
     def close(self) -> None:
         """Release the rollout threads."""
@@ -76,7 +77,7 @@ class _Base:
         raise NotImplementedError
 
 
-class TAMPC(_Base):
+class TAMPC(Planner):
     """Task-adaptive MPC: Alg. 1 with candidates from n_min to n_max actions."""
 
     name = "tampc"
@@ -86,7 +87,8 @@ class TAMPC(_Base):
         warm = self._warm is not None and len(self._warm) > 0
         fresh = get_action_sequences(self.world, state, cfg.n_min, cfg.n_max,
                                      cfg.n_candidates - 1 if warm else cfg.n_candidates,
-                                     cfg.dt) if cfg.n_candidates > int(warm) else []
+                                     cfg.dt, self.task.path(self.world, state)
+                                     ) if cfg.n_candidates > int(warm) else []
         return ([self._warm] if warm else []) + fresh
 
     def evaluate_first_actions(self, state: np.ndarray, first: np.ndarray
@@ -125,7 +127,7 @@ class UAMPC(TAMPC):
         super().__init__(world, cfg.replace(n_min=cfg.n_max), b, rng, rollouts)
 
 
-class MPC(_Base):
+class MPC(Planner):
     """Standard MPC: one quasi-static sequence, optimized deterministically, warm-started
     with the rest of the previous one (plus a repeat of its last action); no evaluation
     under uncertainty."""
@@ -134,7 +136,8 @@ class MPC(_Base):
 
     def _decide(self, state: np.ndarray) -> Decision:
         cfg = self.cfg
-        fresh = quasi_static_sequence(self.world, state, cfg.mpc_speed, cfg.mpc_horizon, cfg.dt)
+        fresh = quasi_static_sequence(self.world, state, cfg.mpc_speed, cfg.mpc_horizon, cfg.dt,
+                                      self.task.path(self.world, state))
         if self._warm is not None and len(self._warm) > 0:
             seq = np.concatenate([self._warm, self._warm[-1:]])[: len(fresh)]
         else:
@@ -147,7 +150,7 @@ class MPC(_Base):
 
 
 def make_planner(name: str, world: World, cfg: PlannerConfig, b: float,
-                 rng: np.random.Generator, rollouts: Rollouts | None = None) -> _Base:
+                 rng: np.random.Generator, rollouts: Rollouts | None = None) -> Planner:
     """Planner by name: tampc, uampc or mpc. Raises ValueError for an unknown name."""
     classes = {"tampc": TAMPC, "uampc": UAMPC, "mpc": MPC}
     if name not in classes:

@@ -16,6 +16,7 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 from .scene import Scene
+from .task import task_of
 from .world import World
 
 WIDTH, HEIGHT = 480, 360  #: pixels of one snapshot
@@ -75,7 +76,7 @@ class Snapshots:
         for k in sorted({round(n / 3), round(2 * n / 3)} - {0, n}):
             paths.append(self.save(after[k - 1], f"after_{k:03d}", f"After {k} actions"))
         if n:
-            done = "Grasped" if self.world.scene.task == "clutter" else "Goal"
+            done = task_of(self.world).done_word
             end = f"{done} in {n} actions" if success else f"Failed ({failure}) after {n} actions"
             paths.append(self.save(after[-1], "final", end))
         paths.append(self.strip())

@@ -31,7 +31,10 @@ import numpy as np
 import yaml
 
 SHAPES = ("box", "cylinder")
-TASKS = ("push", "clutter")
+#: The scene tasks (families, see `tamp_planner.task`), each with whether its scenes have a
+#: goal region: a push has one; a clutter target is grasped where it stands.
+GOAL_REGION: dict[str, bool] = {"push": True, "clutter": False}
+TASKS = tuple(GOAL_REGION)
 
 
 class SceneError(ValueError):
@@ -269,9 +272,10 @@ def _parse_gripper(d: Any) -> GripperSpec:
 
 
 def _parse_goal(d: Any, task: str) -> Goal | None:
-    if task == "clutter":
+    if not GOAL_REGION[task]:
         if d is not None:
-            raise SceneError("goal", "a clutter scene has no goal region (the target is grasped)")
+            raise SceneError("goal", f"a {task} scene has no goal region (the target is "
+                             "grasped)")
         return None
     if d is None:
         raise SceneError("goal", "is missing")

@@ -27,7 +27,7 @@ _OBJECT_RGBA = (0.85, 0.45, 0.15, 1.0)
 _TARGET_RGBA = (0.15, 0.7, 0.25, 1.0)
 
 
-def _add_object(spec: mujoco.MjSpec, obj: ObjectSpec, is_clutter_target: bool) -> None:
+def _add_object(spec: mujoco.MjSpec, obj: ObjectSpec, highlight: bool) -> None:
     x, y, yaw = obj.pose
     body = spec.worldbody.add_body(
         name=obj.name, pos=[x, y, obj.half_height],
@@ -36,7 +36,7 @@ def _add_object(spec: mujoco.MjSpec, obj: ObjectSpec, is_clutter_target: bool) -
     body.add_freejoint(name=f"{obj.name}_free")
     geom_type = mujoco.mjtGeom.mjGEOM_BOX if obj.shape == "box" else mujoco.mjtGeom.mjGEOM_CYLINDER
     size = list(obj.size) + [0.0] * (3 - len(obj.size))
-    rgba = obj.rgba or (_TARGET_RGBA if is_clutter_target else _OBJECT_RGBA)
+    rgba = obj.rgba or (_TARGET_RGBA if highlight else _OBJECT_RGBA)
     body.add_geom(name=f"{obj.name}_geom", type=geom_type, size=size, mass=obj.mass,
                   friction=[obj.friction, 0.005, 0.0001], rgba=list(rgba),
                   contype=_OBJECT, conaffinity=_TABLE | _OBJECT | _GRIPPER)
@@ -93,8 +93,8 @@ def build_spec(scene: Scene, physics: PhysicsConfig) -> mujoco.MjSpec:
         spec.worldbody.add_geom(name="goal", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
                                 size=[scene.goal.radius, 0.0005, 0], pos=[gx, gy, 0.0005],
                                 rgba=[0.9, 0.1, 0.1, 0.35], contype=0, conaffinity=0, group=2)
-    for obj in scene.objects:
-        _add_object(spec, obj, obj.target and scene.task == "clutter")
+    for obj in scene.objects:  # a target among other objects is drawn green
+        _add_object(spec, obj, obj.target and len(scene.objects) > 1)
     _add_gripper(spec, scene, physics)
     spec.worldbody.add_light(pos=[0, 0, 1.5], dir=[0, 0, -1])
     return spec
@@ -143,8 +143,14 @@ class World:
     """
 
     def __init__(self, scene: Scene, physics: PhysicsConfig | None = None) -> None:
+        """physics: the MuJoCo settings; None takes the scene task's defaults. The model's
+        timestep is physics.timestep, the one physics step of everything built on it."""
+        if physics is None:
+            from .task import task_of  # the task package builds on this module
+
+            physics = task_of(scene).config().physics
         self.scene = scene
-        self.physics = physics or PhysicsConfig()
+        self.physics = physics
         self.spec = build_spec(scene, self.physics)
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)

@@ -20,7 +20,6 @@ import threading
 import rclpy
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.time import Time
@@ -28,7 +27,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-from tamp_planner.ros_io import (
+from tamp_planner.ros.interface import (
     CLOCK,
     CMD_VEL,
     COMMAND_QOS,
@@ -41,8 +40,9 @@ from tamp_planner.ros_io import (
     joint_state_msg,
     planar_pose_msg,
 )
+from tamp_planner.ros.runner import given_params, run_node
 
-from .params import BridgeParams, ParamError, parse_params
+from .params import BridgeParams, parse_params
 from .sim import (
     CommandLatch,
     DelayLine,
@@ -64,11 +64,12 @@ _WARN_PERIOD_S = 1.0
 class SimBridge(Node):
     """The execution world as a node; raises ParamError before it builds anything."""
 
-    def __init__(self) -> None:
+    def __init__(self, stop: threading.Event) -> None:
         super().__init__(NODE_NAME, automatically_declare_parameters_from_overrides=True)
-        self.params: BridgeParams = parse_params(self._given_params())
+        self.params: BridgeParams = parse_params(given_params(self))
         p = self.params
-        self.sim = ExecutionWorld(p.scene, p.uncertainty, p.seed, p.workspace_margin)
+        self.sim = ExecutionWorld(p.scene, p.uncertainty, p.seed, p.workspace_margin,
+                                  p.physics_config)
         self.limits = Limits(p.max_linear_speed, p.max_yaw_rate, p.max_finger_speed)
         self.latch = CommandLatch(p.watchdog_s)
         self.pacer = Pacer(p.real_time_factor, self.sim.h)
@@ -81,7 +82,7 @@ class SimBridge(Node):
         self._make_publishers()
         self.create_subscription(TwistStamped, CMD_VEL, self._on_cmd_vel, COMMAND_QOS)
         self.create_subscription(Float64, GRIPPER_CMD, self._on_gripper_cmd, COMMAND_QOS)
-        self._stop = threading.Event()
+        self._stop = stop
         self._thread = threading.Thread(target=self._physics, name="physics", daemon=True)
         self._thread.start()
         if p.pose_rate_hz * self.sim.h > 1.0:
@@ -92,11 +93,6 @@ class SimBridge(Node):
             f"scene {p.scene.name!r} ({len(p.scene.objects)} objects), b={p.uncertainty}, "
             f"seed {p.seed}, real_time_factor {p.real_time_factor}, poses at "
             f"{p.pose_rate_hz} Hz")
-
-    def _given_params(self) -> dict[str, object]:
-        """Every parameter given to this node (command line or params file) by name."""
-        names = self.list_parameters([], 0).names
-        return {name: self.get_parameter(name).value for name in names}
 
     def _make_publishers(self) -> None:
         names = self.sim.world.object_names
@@ -158,7 +154,7 @@ class SimBridge(Node):
                 return
             self.error = exc
             self.get_logger().fatal(f"physics thread stopped: {exc!r}")
-            rclpy.try_shutdown(context=self.context)
+            self._stop.set()
         finally:
             self.sim.zero()
 
@@ -192,7 +188,7 @@ class SimBridge(Node):
             pub.publish(planar_pose_msg(x, y, yaw, z, stamp))
 
     # --- shutdown --------------------------------------------------------------------------
-    def stop(self) -> None:
+    def shutdown(self) -> None:
         """Zero the command, stop the physics thread and log the command statistics."""
         self.latch.stop()
         self._stop.set()
@@ -203,32 +199,15 @@ class SimBridge(Node):
             f"{self.rejected} ignored, {self.sim.workspace_stops} steps at the workspace "
             f"limit, {self.pacer.dropped_s:.3f} s of sim time dropped (late)")
 
+    def exit_code(self) -> int:
+        """1 if the physics thread failed, else 0."""
+        return 1 if self.error is not None else 0
+
 
 def main(args: list[str] | None = None) -> int:
-    """Run the bridge until SIGINT/SIGTERM (exit 0); bad parameters exit 2 with one line
-    on stderr, a failure of the physics thread exits 1."""
-    try:
-        rclpy.init(args=args)
-    except RuntimeError as exc:  # rcl rejects malformed --ros-args
-        print(f"{NODE_NAME}: bad ROS arguments: {exc}", file=sys.stderr)
-        return 2
-    bridge: SimBridge | None = None
-    code = 0
-    try:
-        bridge = SimBridge()
-        rclpy.spin(bridge)
-    except ParamError as exc:
-        print(f"{NODE_NAME}: {exc}", file=sys.stderr)
-        code = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if bridge is not None:
-            bridge.stop()
-            code = 1 if bridge.error is not None else code
-            bridge.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    """Run the bridge until SIGINT/SIGTERM (exit 0); bad parameters or ROS arguments exit 2
+    with one line on stderr, a failure of the physics thread exits 1."""
+    return run_node("tamp-sim-bridge", SimBridge, args)
 
 
 if __name__ == "__main__":

@@ -16,9 +16,10 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from tamp_planner.commands import clamp_planar
-from tamp_planner.config import task_config
+from tamp_planner.config import PhysicsConfig
 from tamp_planner.rollout import noise_force_scale, step_world
 from tamp_planner.scene import Scene
+from tamp_planner.streams import episode_streams
 from tamp_planner.world import NU, World
 
 Clock = Callable[[], float]
@@ -197,17 +198,20 @@ class ExecutionWorld:
     """The stochastic world the commands act on: one MuJoCo world stepped one physics step
     at a time with the velocity noise of slope b, the gripper kept inside the workspace."""
 
-    def __init__(self, scene: Scene, b: float, seed: int, workspace_margin: float) -> None:
-        self.world = World(scene, task_config(scene.task).physics)  # the planner's physics
+    def __init__(self, scene: Scene, b: float, seed: int, workspace_margin: float,
+                 physics: PhysicsConfig) -> None:
+        """physics: the planner's (the scene task's defaults with the same overrides);
+        seed: the episode's, whose execution and sensing streams this world draws from."""
+        self.world = World(scene, physics)
         self.b = b
-        physics_seed, pose_seed = np.random.SeedSequence(seed).spawn(2)
-        self.rng = np.random.default_rng(physics_seed)
-        self.pose_rng = np.random.default_rng(pose_seed)  #: for pose noise, apart from physics
+        streams = episode_streams(seed)
+        self.rng = streams.execution
+        self.pose_rng = streams.sensing  #: for pose noise, apart from physics
         self._scale = noise_force_scale(self.world)
         xmin, xmax, ymin, ymax = scene.table.bounds()
         m = workspace_margin
         self.box = (xmin - m, xmax + m, ymin - m, ymax + m)
-        self.h = float(self.world.model.opt.timestep)
+        self.h = physics.timestep
         self.gripper_z = float(self.world.data.xpos[self.world.model.body("gripper").id][2])
         self.workspace_stops = 0  #: steps in which the workspace limit zeroed an axis
 

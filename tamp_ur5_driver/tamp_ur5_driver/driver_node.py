@@ -21,7 +21,6 @@ Bad parameters or calibration exit 2 with one line on stderr.
 from __future__ import annotations
 
 import math
-import signal
 import sys
 import threading
 
@@ -29,12 +28,11 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-from tamp_planner.ros_io import (
+from tamp_planner.ros.interface import (
     CMD_VEL,
     COMMAND_QOS,
     FRAME,
@@ -46,14 +44,14 @@ from tamp_planner.ros_io import (
     body_topic,
     joint_state_msg,
     planar_pose_msg,
-    spin_until,
 )
+from tamp_planner.ros.runner import given_params, run_node
 
 from .arm import ArmLoop, ArmOutputs
 from .kinematics import ToolState
 from .limits import ZERO
 from .mocap import BodyPose, MocapStream
-from .params import DriverParams, ParamError, parse_params
+from .params import DriverParams, parse_params
 from .robotiq import GripperLoop
 from .runtime import ERROR, OK, Health, Latch
 
@@ -69,18 +67,16 @@ def _stamp(wall_s: float):
 class DriverNode(Node):
     """Thin ROS shell around the arm, gripper and motion-capture loops."""
 
-    def __init__(self) -> None:
+    def __init__(self, stop: threading.Event) -> None:
         super().__init__(NODE_NAME, automatically_declare_parameters_from_overrides=True)
-        names = self.list_parameters([], 0).names
-        self.params: DriverParams = parse_params(
-            {n: self.get_parameter(n).value for n in names})
+        self.params: DriverParams = parse_params(given_params(self))
         p, cal = self.params, self.params.calibration
         self.twist, self.fingers = Latch(), Latch()
         self.health = {k: Health(k) for k in ("arm", "gripper", "mocap")}
         self._finger_state = (math.nan, 0.0)
         self._body_pubs: dict[str, object] = {}
         self._lock = threading.Lock()
-        self.stop = threading.Event()
+        self.stop = stop
         self.arm = ArmLoop(cal, p.robot_ip, self.twist,
                            ArmOutputs(self._on_tool, self.publish_diagnostics), self.health["arm"])
         self.gripper = GripperLoop(cal.gripper, cal.limits, p.robot_ip, self.fingers,
@@ -193,25 +189,15 @@ class DriverNode(Node):
             f"cycles acceleration-limited, {self.gripper.clamped} gripper commands clamped, "
             f"{self.arm.reconnects} robot reconnections")
 
+    def exit_code(self) -> int:
+        """1 after an arm fault (the run must stop), else 0."""
+        return 1 if self.arm.fault else 0
+
 
 def main(args: list[str] | None = None) -> int:
-    """Run until SIGINT/SIGTERM (exit 0) or an arm fault (exit 1); bad parameters or
-    calibration exit 2 with one line on stderr."""
-    try:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    except RuntimeError as exc:  # rcl rejects malformed --ros-args
-        print(f"{NODE_NAME}: bad ROS arguments: {exc}", file=sys.stderr)
-        return 2
-    try:
-        node = DriverNode()
-    except ParamError as exc:
-        print(f"{NODE_NAME}: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: node.stop.set())
-    spin_until(node, node.stop, node.shutdown)
-    return 1 if node.arm.fault else 0
+    """Run until SIGINT/SIGTERM (exit 0) or an arm fault (exit 1); bad parameters,
+    calibration or ROS arguments exit 2 with one line on stderr."""
+    return run_node("tamp-ur5-driver", DriverNode, args)
 
 
 if __name__ == "__main__":

@@ -104,10 +104,6 @@ class Transform:
         return Transform(self.rotation @ other.rotation,
                          self.rotation @ other.translation + self.translation)
 
-    def apply(self, point) -> np.ndarray:
-        """A point given in frame b, in frame a (m)."""
-        return self.rotation @ np.asarray(point, dtype=float) + self.translation
-
     def rotate(self, vector) -> np.ndarray:
         """A free vector (velocity, axis) given in frame b, in frame a."""
         return self.rotation @ np.asarray(vector, dtype=float)

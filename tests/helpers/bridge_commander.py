@@ -18,7 +18,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
 from rclpy.node import Node
 
-from tamp_planner.ros_io import CMD_VEL, COMMAND_QOS, twist_msg
+from tamp_planner.ros.interface import CMD_VEL, COMMAND_QOS, twist_msg
 
 
 def wait_for_subscriber(pub, timeout_s: float) -> bool:

@@ -1,21 +1,16 @@
-"""The stack's ROS 2 interface in one place: topic names, QoS, frames, message conversions,
-and the nodes' executor loop (`spin_until`).
+"""The stack's ROS 2 interface in one place: topic names, QoS, frames and message
+conversions.
 
-Shared by the planner node, the sim bridge and the UR5 driver so that they stay
-interchangeable (DESIGN.md, "Interfaces"). This module imports rclpy and message
-packages, so the planning core never imports it.
+Shared by the planner node, the sim bridge, the UR5 driver, bringup and the recorder so
+that they stay interchangeable (DESIGN.md, "Interfaces"). This module imports rclpy and
+message packages, so the planning core never imports it.
 """
 
 from __future__ import annotations
 
 import math
-import threading
-from collections.abc import Callable
 
-import rclpy
 from geometry_msgs.msg import PoseStamped, TwistStamped
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.node import Node
 from rclpy.qos import (
     DurabilityPolicy,
     HistoryPolicy,
@@ -89,31 +84,3 @@ def joint_state_msg(values, velocities, stamp) -> JointState:
     msg.position = [float(v) for v in values]
     msg.velocity = [float(v) for v in velocities]
     return msg
-
-
-def _spin(executor: SingleThreadedExecutor) -> None:
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-
-
-def spin_until(node: Node, stop: threading.Event, shutdown: Callable[[], None]) -> None:
-    """Serve the node's callbacks on one executor thread until `stop` is set or rclpy shuts
-    down; then `shutdown()` (the node's own stop), the executor, the node and rclpy.
-
-    One SingleThreadedExecutor thread: at 240 poses/s it costs 18% of a core against 39%
-    for a MultiThreadedExecutor, CPU the planner's rollouts then get."""
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    spinner = threading.Thread(target=_spin, args=(executor,), daemon=True)
-    spinner.start()
-    try:
-        while rclpy.ok() and not stop.wait(0.1):
-            pass
-    finally:
-        shutdown()
-        executor.shutdown(timeout_sec=2.0)
-        spinner.join(timeout=2.0)
-        node.destroy_node()
-        rclpy.try_shutdown()

@@ -21,10 +21,10 @@ from geometry_msgs.msg import Point
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from .config import PlannerConfig
-from .planners import Decision
-from .ros_io import FRAME
-from .world import World
+from ..config import PlannerConfig
+from ..planners import Decision
+from ..world import World
+from .interface import FRAME
 
 _GREEN = ColorRGBA(r=0.1, g=0.8, b=0.2, a=1.0)
 _GREY = ColorRGBA(r=0.6, g=0.6, b=0.6, a=0.7)
