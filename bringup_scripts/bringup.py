@@ -6,8 +6,12 @@ Each node runs as its own process on a ROS domain id of its own (a lock file per
 concurrent runs on one machine apart) with discovery kept on localhost. The script
 supervises them: it ends when /tamp/status reports success or failure, and stops early,
 gripper first, if a node dies or on Ctrl-C. Every run is recorded to MCAP (default
-runs/<timestamp>.mcap). Exit status: 0 success, 1 task failed, 2 bad arguments,
-3 a node died or the run was interrupted.
+runs/<timestamp>.mcap), from the run's first message: the recorder subscribes up front to
+the stack's topics, the planner starts once the recorder has recorded the execution node's
+streams, and the planner acts only once the recorder matches its publishers. Before it
+reports, bringup reads the recording back (`recording_check`). Exit status: 0 success,
+1 task failed, 2 bad arguments, 3 a node (or the recorder) died or the run was
+interrupted, 4 the episode ended but its recording misses part of it (what is said).
 """
 
 from __future__ import annotations
@@ -30,17 +34,20 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 if __package__:
+    from .record import HEARD, spawn_recorder, stop_recorder
     from .record import NODE_NAME as RECORDER_NODE
-    from .record import spawn_recorder, stop_recorder
+    from .recording_check import check_recording
 else:
+    from record import HEARD, spawn_recorder, stop_recorder
     from record import NODE_NAME as RECORDER_NODE
-    from record import spawn_recorder, stop_recorder
+    from recording_check import check_recording
 
 DOMAIN_IDS = range(1, 102)  #: ids a run may take (ROS 2 allows 0-101 on Linux)
 #: how long (s) the planner waits for the recorder to hear the execution node (discovery
 #: takes 0.1 s, now and then 2.5 s)
 RECORD_WAIT_S = 15.0
 PLANNERS = ("tampc", "uampc", "mpc")
+COMMAND_RATE_HZ = 50.0  #: the planner node's command rate (its default)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -145,6 +152,7 @@ def node_commands(args: argparse.Namespace, scene_file: Path) -> dict[str, list[
                "-p", f"scene_file:={scene_file}", "-p", f"planner:={args.planner}",
                "-p", f"uncertainty:={args.uncertainty}", "-p", f"seed:={args.seed}",
                "-p", f"use_sim_time:={str(sim_time).lower()}",
+               "-p", f"await_recorder:={RECORDER_NODE}",
                *(word for pair in settings for word in pair)]
     if args.robot == "sim":  # the same seed: its execution streams (tamp_planner.streams)
         execution = [_executable("tamp-sim-bridge"), "--ros-args",
@@ -219,23 +227,41 @@ class Supervisor:
             self.cmd_pub.publish(self._ros_io.twist_msg(0.0, 0.0, 0.0, stamp))
             time.sleep(0.02)
 
-    def wait_recorded(self, topics: list[str], timeout_s: float,
-                      going: Callable[[], bool]) -> list[str]:
-        """Wait until the recorder subscribes to each topic (it does once the topic has a
-        publisher), for at most timeout_s and while going(); return the topics it has not."""
-        deadline = time.monotonic() + timeout_s
-        while True:
-            missing = [t for t in topics if not any(
-                i.node_name == RECORDER_NODE for i in self.node.get_subscriptions_info_by_topic(t))]
-            if not missing or time.monotonic() > deadline or not going():
-                return missing
-            time.sleep(0.05)
-
     def close(self) -> None:
         """Shut the node down."""
         self._executor.shutdown(timeout_sec=1.0)
         self.node.destroy_node()
         self._rclpy.try_shutdown(context=self.context)
+
+
+class RecorderWatch:
+    """The recorder's process and the topics it has recorded a message of (it says so on
+    stdout, `heard TOPIC`)."""
+
+    def __init__(self, proc: subprocess.Popen) -> None:
+        self.proc = proc
+        self.heard: set[str] = set()
+        self._lock = threading.Lock()
+        self._thread = threading.Thread(target=self._read, daemon=True)
+        self._thread.start()
+
+    def _read(self) -> None:
+        for line in self.proc.stdout:  # type: ignore[union-attr]
+            if line.startswith(HEARD):
+                with self._lock:
+                    self.heard.add(line[len(HEARD):].strip())
+
+    def wait_heard(self, topics: list[str], timeout_s: float,
+                   going: Callable[[], bool]) -> list[str]:
+        """Wait until the recorder has recorded a message of each topic, for at most
+        timeout_s and while going(); return the topics it has not."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            with self._lock:
+                missing = [t for t in topics if t not in self.heard]
+            if not missing or time.monotonic() > deadline or not going():
+                return missing
+            time.sleep(0.02)
 
 
 def _scene_file(args: argparse.Namespace, mcap: Path) -> Path:
@@ -262,17 +288,18 @@ def _stop(proc: subprocess.Popen, timeout_s: float = 5.0) -> None:
             proc.wait()
 
 
-def _hold_until_recorded(sup: Supervisor, scene_file: Path, going: Callable[[], bool],
+def _hold_until_recorded(recorder: RecorderWatch, scene_file: Path, going: Callable[[], bool],
                          timeout_s: float = RECORD_WAIT_S) -> None:
-    """Start the planner only once the recorder hears the execution node's streams, so
-    the MCAP holds the cell as it was before the first command. going(): False stops the
-    wait (the execution node died, or an interrupt)."""
+    """Start the planner only once the recorder has recorded the execution node's streams,
+    so the MCAP holds the cell as it was before the first command. going(): False stops
+    the wait (the execution node died, or an interrupt). The planner itself waits for the
+    recorder to match its publishers (its await_recorder parameter)."""
     from tamp_planner.ros import interface
     from tamp_planner.scene import load_scene
 
     topics = [interface.JOINT_STATES, interface.TOOL_POSE] + [
         interface.body_topic(o.name) for o in load_scene(scene_file).objects]
-    missing = sup.wait_recorded(topics, timeout_s, going)
+    missing = recorder.wait_heard(topics, timeout_s, going)
     if missing and going():
         print(f"bringup: warning: after {timeout_s:.0f} s the recorder still does not hear "
               f"{', '.join(missing)}; starting the planner anyway", file=sys.stderr)
@@ -280,7 +307,8 @@ def _hold_until_recorded(sup: Supervisor, scene_file: Path, going: Callable[[], 
 
 def supervise(procs: dict[str, subprocess.Popen], sup: Supervisor, timeout_s: float,
               interrupted: threading.Event) -> tuple[str, str | None]:
-    """Wait for the end of the episode: ('success'|'failed', reason) or ('aborted', why)."""
+    """Wait for the end of the episode: ('success'|'failed', reason) or ('aborted', why)
+    when a process of procs (the recorder among them) dies, on an interrupt or timeout."""
     deadline = time.monotonic() + timeout_s
     while True:
         with sup.watch.lock:
@@ -313,24 +341,40 @@ def run(args: argparse.Namespace) -> int:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: interrupted.set())
     started = time.monotonic()
-    recorder = spawn_recorder(mcap, lock.domain, env=env, stdout=subprocess.DEVNULL)
+    recorder = RecorderWatch(spawn_recorder(mcap, lock.domain, env=env, scene=scene_file,
+                                            stdout=subprocess.PIPE, text=True))
     procs: dict[str, subprocess.Popen] = {}
     sup = Supervisor(lock.domain)
     try:
         execution, planner = commands.items()
         first = procs[execution[0]] = subprocess.Popen(execution[1], env=env)
-        _hold_until_recorded(sup, scene_file,
+        _hold_until_recorded(recorder, scene_file,
                              lambda: first.poll() is None and not interrupted.is_set())
         procs[planner[0]] = subprocess.Popen(planner[1], env=env)
-        outcome, reason = supervise(procs, sup, args.timeout, interrupted)
+        outcome, reason = supervise({"recorder": recorder.proc, **procs}, sup, args.timeout,
+                                    interrupted)
     finally:
         sup.stop_gripper()
         for name in reversed(list(procs)):
             _stop(procs[name])
         sup.close()
-        stop_recorder(recorder)
+        stop_recorder(recorder.proc)
         lock.release()
-    return report(args, outcome, reason, sup.watch, mcap, time.monotonic() - started)
+    return report(args, outcome, reason, sup.watch, mcap, time.monotonic() - started,
+                  _planner_dt(args, scene_file))
+
+
+def _planner_dt(args: argparse.Namespace, scene_file: Path) -> float:
+    """The planner's action duration dt (s): --param dt=..., or the scene task's default."""
+    import yaml
+
+    from tamp_planner.scene import load_scene
+    from tamp_planner.task import task_of
+
+    given = dict(item.split("=", 1) for item in args.param)
+    if "dt" in given:
+        return float(yaml.safe_load(given["dt"]))
+    return task_of(load_scene(scene_file)).config().dt
 
 
 def run_record(args: argparse.Namespace, outcome: str, reason: str | None, watch: Watch,
@@ -361,10 +405,17 @@ def run_record(args: argparse.Namespace, outcome: str, reason: str | None, watch
 
 
 def report(args: argparse.Namespace, outcome: str, reason: str | None, watch: Watch,
-           mcap: Path, wall_s: float) -> int:
-    """Print the run's summary (and its record as the JSON last line); return the exit
-    status."""
+           mcap: Path, wall_s: float, dt: float) -> int:
+    """Check the recording of a finished episode (`check_recording`), print the run's
+    summary (and its record as the JSON last line, with `recording`: [] or its problems);
+    return the exit status (4: the episode ended but its recording misses part of it)."""
     record = run_record(args, outcome, reason, watch, mcap, wall_s)
+    problems = (check_recording(mcap, record["n_actions"], dt, COMMAND_RATE_HZ)
+                if outcome in ("success", "failed") else [])
+    record["recording"] = problems
+    for line in problems:
+        print(f"bringup: error: the recording misses part of the run: {line}",
+              file=sys.stderr)
     word = "SUCCESS" if record["success"] else f"FAILED ({record['failure']})"
     print(f"{args.task} seed {args.seed}, {args.planner} on {args.robot}: {word}: "
           f"{record['n_actions']} actions, {record['total_time_s']:.2f} s "
@@ -374,6 +425,8 @@ def report(args: argparse.Namespace, outcome: str, reason: str | None, watch: Wa
         print(json.dumps(record))
     if outcome == "aborted":
         return 3
+    if problems:
+        return 4
     return 0 if record["success"] else 1
 
 

@@ -4,8 +4,23 @@ Script::
 
     python bringup_scripts/record.py --out FILE.mcap [--domain ID] [--exclude REGEX]
 
+    python bringup_scripts/record.py --out FILE.mcap --scene SCENE.yaml   # a run of the stack
+
 Library: :class:`Recorder` records through a node you own and spin; :func:`spawn_recorder`
 and :func:`stop_recorder` run this script as a subprocess.
+
+What it holds from the first message: with ``--scene`` (as bringup runs it) the recorder
+subscribes up front, before any node of the run exists, to every topic of the stack's topic
+table (``tamp_planner.ros.interface.stack_topics``: the scene's motion-capture topics, the
+robot's, the planner's commands, plan and status, ``/clock``, the driver's diagnostics), each
+with the QoS its publishers offer: best effort for sensor data, reliable for commands,
+reliable and transient-local for ``/tamp/plan`` and ``/tamp/status`` (so their history is
+delivered to it whenever it matches). Those subscriptions are never re-created (a re-created
+subscription drops what arrives before it matches again). Topics outside the table are still
+discovered by polling the graph every 0.2 s. The first message of each topic is announced on
+stdout (``heard TOPIC``), which bringup waits for before it starts the planner. After SIGINT
+or SIGTERM it keeps serving its subscriptions for ``drain_s`` (0.3 s) before it closes the
+file, so the last messages of stopping nodes are kept.
 
 File layout: schema encoding ``ros2msg`` (full concatenated definition), message encoding
 ``cdr``, channel metadata ``offered_qos_profiles`` (+ ``topic_type_hash``), log time =
@@ -25,6 +40,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -54,6 +70,8 @@ else:
         type_hash_string,
     )
 
+HEARD = "heard "  #: stdout prefix of the first message of a topic
+DRAIN_S = 0.3  #: s the recorder keeps serving its subscriptions after a stop signal
 NODE_NAME = "mcap_recorder"
 SUBSCRIPTION_DEPTH = 100
 CHUNK_SIZE = 1024 * 1024  # bytes; a chunk is also closed every flush period
@@ -66,11 +84,20 @@ class _Topic:
     name: str
     type_name: str
     msg_class: Any
-    channel_id: int
+    channel_id: int | None  # None until the first message (a topic known up front)
     subscription: Any = None
+    fixed: bool = False  # subscribed up front with the stack's QoS: never re-subscribed
+    offered: Any = None  # the QoS its publishers offer, for the channel metadata
     qos_key: tuple[int, int] = (0, 0)  # (reliability, durability) of the subscription
     publisher_count: int = 0
     count: int = 0
+
+
+def matching_qos(offered: QoSProfile, depth: int = SUBSCRIPTION_DEPTH) -> QoSProfile:
+    """The subscription QoS that matches a publisher offering ``offered``: the same
+    reliability and durability (transient-local history is delivered), keep-last ``depth``."""
+    return QoSProfile(depth=depth, reliability=offered.reliability,
+                      durability=offered.durability)
 
 
 def subscription_qos(endpoint_infos: list[Any], depth: int = SUBSCRIPTION_DEPTH) -> QoSProfile:
@@ -103,10 +130,14 @@ class Recorder:
     :param exclude: regex; topics that fully match it are not recorded.
     :param flush_period_s: max. seconds between chunk flush + fsync (bounds SIGKILL loss).
     :param poll_period_s: seconds between graph polls.
+    :param known: topics (``tamp_planner.ros.interface.Topic``) to subscribe to up front.
+    :param on_first: called with a topic's name on its first recorded message.
     """
 
     def __init__(self, node: Node, path: str | os.PathLike[str], exclude: str | None = None,
-                 flush_period_s: float = 0.5, poll_period_s: float = 0.2) -> None:
+                 flush_period_s: float = 0.5, poll_period_s: float = 0.2,
+                 known: Iterable[Any] = (), on_first: Callable[[str], None] | None = None
+                 ) -> None:
         self._node = node
         self.path = Path(path)
         self._exclude = re.compile(exclude) if exclude else None
@@ -116,6 +147,7 @@ class Recorder:
         self._schema_ids: dict[str, int] = {}
         self._skipped: set[str] = set()
         self._closed = False
+        self._on_first = on_first
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self.path, "wb")  # noqa: SIM115 - closed in close()
         self._writer = Writer(self._file, chunk_size=CHUNK_SIZE,
@@ -124,6 +156,9 @@ class Recorder:
         self._last_flush = time.monotonic()
         self._timers = [node.create_timer(poll_period_s, self.poll),
                         node.create_timer(flush_period_s, self.flush)]
+        for topic in known:
+            if not (self._exclude and self._exclude.fullmatch(topic.name)):
+                self._add_known(topic.name, topic.type_name, topic.qos)
         self.poll()
 
     @property
@@ -146,6 +181,49 @@ class Recorder:
     def _warn(self, text: str) -> None:
         self._node.get_logger().warning(text)
 
+    def _resolve(self, name: str, type_name: str) -> tuple[Any, str] | None:
+        """(message class, full definition) of a type, or None (skipped with a warning)."""
+        try:
+            return resolve_message_class(type_name), message_definition(type_name)
+        except (ImportError, DefinitionNotFoundError, OSError) as err:
+            self._warn(f"skipping {name}: cannot resolve type {type_name}: {err}")
+            self._skipped.add(name)
+            return None
+
+    def _schema(self, type_name: str, definition: str) -> int:
+        """The schema id of a type, registered once (call with the lock held)."""
+        schema_id = self._schema_ids.get(type_name)
+        if schema_id is None:
+            schema_id = self._writer.register_schema(type_name, "ros2msg", definition.encode())
+            self._schema_ids[type_name] = schema_id
+        return schema_id
+
+    def _add_known(self, name: str, type_name: str, offered: QoSProfile) -> None:
+        """Subscribe up front to a topic of the stack with the QoS its publishers offer; its
+        channel is registered at its first message, with the publishers then seen."""
+        resolved = self._resolve(name, type_name)
+        if resolved is None:
+            return
+        msg_class, definition = resolved
+        with self._lock:
+            self._schema(type_name, definition)
+        topic = _Topic(name, type_name, msg_class, None, fixed=True, offered=offered)
+        self._topics[name] = topic
+        topic.subscription = self._node.create_subscription(
+            msg_class, name, lambda data, t=topic: self._on_message(t, data),
+            matching_qos(offered), raw=True)
+
+    def _register_channel(self, topic: _Topic) -> int:
+        """The channel of a topic known up front, at its first message (lock held)."""
+        infos = [i for i in self._node.get_publishers_info_by_topic(topic.name)
+                 if i.topic_type == topic.type_name]
+        metadata = {"offered_qos_profiles": qos_to_yaml(infos or [topic.offered])}
+        if infos:
+            metadata["topic_type_hash"] = type_hash_string(infos[0].topic_type_hash)
+        topic.channel_id = self._writer.register_channel(
+            topic.name, "cdr", self._schema_ids[topic.type_name], metadata)
+        return topic.channel_id
+
     def _add_topic(self, name: str, types: list[str]) -> None:
         """Create the channel (and schema) for ``name`` and subscribe, or skip it with a warning."""
         infos = self._node.get_publishers_info_by_topic(name)
@@ -154,21 +232,15 @@ class Recorder:
         type_name = types[0]
         if len(types) > 1:
             self._warn(f"{name} has several types {types}; recording {type_name}")
-        try:
-            msg_class = resolve_message_class(type_name)
-            definition = message_definition(type_name)
-        except (ImportError, DefinitionNotFoundError, OSError) as err:
-            self._warn(f"skipping {name}: cannot resolve type {type_name}: {err}")
-            self._skipped.add(name)
+        resolved = self._resolve(name, type_name)
+        if resolved is None:
             return
+        msg_class, definition = resolved
         infos = [i for i in infos if i.topic_type == type_name] or infos
         metadata = {"offered_qos_profiles": qos_to_yaml(infos),
                     "topic_type_hash": type_hash_string(infos[0].topic_type_hash)}
         with self._lock:
-            schema_id = self._schema_ids.get(type_name)
-            if schema_id is None:
-                schema_id = self._writer.register_schema(type_name, "ros2msg", definition.encode())
-                self._schema_ids[type_name] = schema_id
+            schema_id = self._schema(type_name, definition)
             channel_id = self._writer.register_channel(name, "cdr", schema_id, metadata)
         topic = _Topic(name, type_name, msg_class, channel_id,
                        publisher_count=self._node.count_publishers(name))
@@ -176,7 +248,10 @@ class Recorder:
         self._subscribe(topic, infos)
 
     def _refresh_subscription(self, topic: _Topic) -> None:
-        """Re-subscribe if publishers changed so that the current QoS no longer fits them all."""
+        """Re-subscribe if publishers changed so that the current QoS no longer fits them all
+        (not a topic known up front: its QoS is the stack's)."""
+        if topic.fixed:
+            return
         count = self._node.count_publishers(topic.name)
         if count == topic.publisher_count:
             return
@@ -205,9 +280,15 @@ class Recorder:
         with self._lock:
             if self._closed:
                 return
-            self._writer.add_message(topic.channel_id, log_time=now_ns, data=data,
+            first = topic.count == 0
+            channel = topic.channel_id
+            if channel is None:
+                channel = self._register_channel(topic)
+            self._writer.add_message(channel, log_time=now_ns, data=data,
                                      publish_time=now_ns, sequence=topic.count)
             topic.count += 1
+        if first and self._on_first is not None:
+            self._on_first(topic.name)
         if time.monotonic() - self._last_flush >= self._flush_period_s:
             self.flush()
 
@@ -251,7 +332,26 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--domain", type=int, default=None, help="ROS_DOMAIN_ID to use")
     parser.add_argument("--exclude", default=None,
                         help="regex; topics that fully match it are not recorded")
+    parser.add_argument("--scene", default=None,
+                        help="scene YAML of a run of the stack: subscribe up front to its "
+                             "topics (tamp_planner.ros.interface.stack_topics)")
+    parser.add_argument("--drain", type=float, default=DRAIN_S,
+                        help="seconds to keep recording after a stop signal (default 0.3)")
     return parser.parse_args(argv)
+
+
+def _known_topics(scene_file: str | None) -> list[Any]:
+    """The stack's topics for a scene file (none without one)."""
+    if not scene_file:
+        return []
+    from tamp_planner.ros.interface import stack_topics
+    from tamp_planner.scene import load_scene
+
+    return stack_topics(o.name for o in load_scene(scene_file).objects)
+
+
+def _announce(name: str) -> None:
+    print(f"{HEARD}{name}", flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -267,11 +367,15 @@ def main(argv: list[str] | None = None) -> int:
                 start_parameter_services=False)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    recorder = Recorder(node, args.out, exclude=args.exclude)
+    recorder = Recorder(node, args.out, exclude=args.exclude,
+                        known=_known_topics(args.scene), on_first=_announce)
     print(f"recording to {recorder.path.resolve()}", flush=True)
     try:
         while not stop.is_set():
             executor.spin_once(timeout_sec=0.1)
+        drain_until = time.monotonic() + args.drain
+        while time.monotonic() < drain_until:
+            executor.spin_once(timeout_sec=0.02)
     finally:
         counts = recorder.close()
         print(summary_line(recorder.path, counts), flush=True)
@@ -283,13 +387,17 @@ def main(argv: list[str] | None = None) -> int:
 
 def spawn_recorder(out: str | os.PathLike[str], domain_id: int | None = None,
                    exclude: str | None = None, env: dict[str, str] | None = None,
+                   scene: str | os.PathLike[str] | None = None,
                    **popen_kwargs: Any) -> subprocess.Popen:
-    """Start this script as a subprocess (same interpreter); stop it with :func:`stop_recorder`."""
+    """Start this script as a subprocess (same interpreter); stop it with :func:`stop_recorder`.
+    scene: record a run of the stack on it from its first message (``--scene``)."""
     cmd = [sys.executable, str(Path(__file__).resolve()), "--out", str(out)]
     if domain_id is not None:
         cmd += ["--domain", str(domain_id)]
     if exclude:
         cmd += ["--exclude", exclude]
+    if scene:
+        cmd += ["--scene", str(scene)]
     return subprocess.Popen(cmd, env=env, **popen_kwargs)
 
 

@@ -70,7 +70,7 @@ def test_full_episode_over_ros_succeeds_and_is_recorded(tmp_path: Path) -> None:
     assert summary["mcap"] == str(mcap.resolve())
     # one loop: the in-process episode of the same scene and seed reports the same fields
     local = run_episode(make_scene("push-low", 3), "tampc", 0.075, 3).to_dict()
-    assert set(summary) == set(local) | {"robot", "mcap", "wall_time_s"}
+    assert set(summary) == set(local) | {"robot", "mcap", "wall_time_s", "recording"}
     for key in ("task", "planner", "uncertainty_b", "seed", "scene"):
         assert summary[key] == local[key], key
     for key, value in local.items():

@@ -21,7 +21,6 @@ import rclpy
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
@@ -29,6 +28,7 @@ from std_msgs.msg import Float64
 
 from tamp_planner.ros.interface import (
     CLOCK,
+    CLOCK_QOS,
     CMD_VEL,
     COMMAND_QOS,
     FRAME,
@@ -57,7 +57,6 @@ from .sim import (
 )
 
 NODE_NAME = "tamp_sim_bridge"
-CLOCK_QOS = QoSProfile(depth=10)  #: reliable; rclpy's /clock subscription is best effort
 _WARN_PERIOD_S = 1.0
 
 

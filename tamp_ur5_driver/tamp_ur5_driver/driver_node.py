@@ -35,6 +35,7 @@ from std_msgs.msg import Float64
 from tamp_planner.ros.interface import (
     CMD_VEL,
     COMMAND_QOS,
+    DIAGNOSTICS,
     FRAME,
     GRIPPER_CMD,
     JOINT_STATES,
@@ -56,7 +57,6 @@ from .robotiq import GripperLoop
 from .runtime import ERROR, OK, Health, Latch
 
 NODE_NAME = "tamp_ur5_driver"
-DIAGNOSTICS = "/ur5/diagnostics"
 _WARN_PERIOD_S = 1.0
 
 

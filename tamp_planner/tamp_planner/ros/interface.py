@@ -9,6 +9,8 @@ message packages, so the planning core never imports it.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
+from dataclasses import dataclass
 
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from rclpy.qos import (
@@ -28,6 +30,7 @@ GRIPPER_CMD = "/tamp/gripper_cmd"
 PLAN = "/tamp/plan"
 STATUS = "/tamp/status"
 CLOCK = "/clock"
+DIAGNOSTICS = "/ur5/diagnostics"
 #: JointState names of the planar gripper (m, m, rad, m)
 JOINT_NAMES = ("planar_x", "planar_y", "planar_yaw", "fingers")
 
@@ -40,6 +43,40 @@ RELIABLE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 #: reliable subscription matches it too.
 LATCHED_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+CLOCK_QOS = QoSProfile(depth=10)  #: reliable; rclpy's /clock subscription is best effort
+
+
+@dataclass(frozen=True)
+class Topic:
+    """One topic of the stack: name, message type and the QoS its publishers offer."""
+
+    name: str
+    type_name: str  #: e.g. geometry_msgs/msg/PoseStamped
+    qos: QoSProfile
+    publisher: str  #: who publishes it
+
+
+#: The stack's fixed topics (the README's topic table); the motion-capture topics of the
+#: scene's bodies come on top (`stack_topics`).
+FIXED_TOPICS = (
+    Topic(TOOL_POSE, "geometry_msgs/msg/PoseStamped", SENSOR_QOS, "bridge or driver"),
+    Topic(JOINT_STATES, "sensor_msgs/msg/JointState", SENSOR_QOS, "bridge or driver"),
+    Topic(CMD_VEL, "geometry_msgs/msg/TwistStamped", COMMAND_QOS, "planner"),
+    Topic(GRIPPER_CMD, "std_msgs/msg/Float64", COMMAND_QOS, "planner"),
+    Topic(PLAN, "visualization_msgs/msg/MarkerArray", LATCHED_QOS, "planner"),
+    Topic(STATUS, "diagnostic_msgs/msg/DiagnosticArray", LATCHED_QOS, "planner"),
+    Topic(CLOCK, "rosgraph_msgs/msg/Clock", CLOCK_QOS, "sim bridge off real time"),
+    Topic(DIAGNOSTICS, "diagnostic_msgs/msg/DiagnosticArray", RELIABLE_QOS, "UR5 driver"),
+)
+#: The planner's publishers: a recording must hear them from their first message.
+PLANNER_TOPICS = tuple(t.name for t in FIXED_TOPICS if t.publisher == "planner")
+
+
+def stack_topics(bodies: Iterable[str]) -> list[Topic]:
+    """Every topic of a run of the stack on a scene whose rigid bodies are `bodies`."""
+    poses = [Topic(body_topic(b), "geometry_msgs/msg/PoseStamped", SENSOR_QOS,
+                   "bridge or driver") for b in bodies]
+    return [*poses, *FIXED_TOPICS]
 
 
 def body_topic(name: str) -> str:

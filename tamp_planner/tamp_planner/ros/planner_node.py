@@ -26,6 +26,7 @@ from __future__ import annotations
 import json
 import sys
 import threading
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -77,6 +78,9 @@ class PlannerNodeParams:
     seed: int = param(0, seed, "the episode's seed (its planner stream)")
     time_limit_s: float = param(TIME_LIMIT_S, positive, "planning plus execution (s)")
     command_rate_hz: float = param(50.0, at_least(50.0), "rate of /tamp/cmd_vel")
+    await_recorder: str = param("", doc="node name of a recorder whose subscriptions must "
+                                        "match the planner's publishers before it acts")
+    await_recorder_s: float = param(15.0, positive, "how long to wait for it (s)")
     settings: dict = settings()  #: planner settings by flat name, over the task's defaults
 
 
@@ -177,6 +181,8 @@ class PlannerNode(Node):
         p = self.params
         names = Names.of(self.scene, p.planner, p.uncertainty, p.seed)
         try:
+            if p.await_recorder:
+                self._await_recorder(p.await_recorder, p.await_recorder_s)
             result = run_loop(self.world, self.planner, self.execution, self.cfg, names,
                               p.time_limit_s, on_decision=self._on_decision)
         except Interrupted:
@@ -189,6 +195,31 @@ class PlannerNode(Node):
                          elapsed_s=result.total_time_s, result=json.dumps(result.to_dict()))
         self.get_logger().info(f"episode {state} after {result.n_actions} actions, "
                                f"{result.total_time_s:.2f} s")
+
+    def _await_recorder(self, node_name: str, timeout_s: float) -> None:
+        """Wait until the node `node_name` subscribes to each of the planner's publishers and
+        every subscription seen is matched (wall clock, at most timeout_s), so that a
+        recording holds the planner's side from its first message; then warn and go on."""
+        pubs = {interface.CMD_VEL: self.cmd_pub, interface.GRIPPER_CMD: self.grip_pub,
+                interface.PLAN: self.plan_pub, interface.STATUS: self.status_pub}
+        deadline = time.monotonic() + timeout_s
+        while True:
+            missing = [topic for topic, pub in pubs.items() if not self._matched(
+                topic, pub, node_name)]
+            if not missing:
+                return
+            if self._stop.is_set():
+                raise Interrupted("the node is shutting down")
+            if time.monotonic() > deadline:
+                self.get_logger().warning(f"{node_name} does not hear {', '.join(missing)} "
+                                          f"after {timeout_s:.0f} s; going on")
+                return
+            time.sleep(0.01)
+
+    def _matched(self, topic: str, pub, node_name: str) -> bool:
+        infos = self.get_subscriptions_info_by_topic(topic)
+        return (any(i.node_name == node_name for i in infos)
+                and pub.get_subscription_count() >= len(infos))
 
     # --- lifecycle -------------------------------------------------------------------------
     def shutdown(self) -> None:

@@ -1,0 +1,120 @@
+"""Check a run's recording from the MCAP alone: is the evidence of the episode all there?
+
+Library: `check_recording(path, n_actions, dt, rate_hz)` returns the problems found (an
+empty list: complete). Script::
+
+    python bringup_scripts/recording_check.py RUN.mcap --actions N [--dt 0.5] [--rate 50]
+
+What "complete" means (for a run whose planner reported N executed actions):
+- `/tamp/status` reaches a final state (success or failed);
+- `/tamp/plan` holds at least one message per decision (N);
+- `/tamp/cmd_vel` covers every executed action at the command rate: after each of the
+  first N `/tamp/plan` messages (and before the next) at least COVERAGE x dt x rate
+  non-zero commands were recorded.
+
+It reads with mcap_ros2's decoder (no rclpy, no graph). A truncated file is read up to
+where it ends, and says so. Exit status of the script: 0 complete, 1 incomplete, 2 the
+file cannot be read.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+PLAN, STATUS, CMD_VEL = "/tamp/plan", "/tamp/status", "/tamp/cmd_vel"
+FINAL = ("success", "failed")
+#: Share of an action's dt x rate commands that must be in the recording. chosen: the
+#: node streams at its timer's rate, which a loaded machine stretches by a few percent;
+#: an action aborted by a motion-capture fault streams less and is reported here.
+COVERAGE = 0.8
+
+
+def _status_state(msg: object) -> str | None:
+    for status in getattr(msg, "status", []):
+        if status.name == "tamp_planner":
+            return status.message
+    return None
+
+
+def read_run(path: Path) -> tuple[list[str], list[int], list[tuple[int, bool]], bool]:
+    """(status states in order, /tamp/plan log times (ns), /tamp/cmd_vel (log time ns,
+    non-zero), truncated) of a recording."""
+    states: list[str] = []
+    plans: list[int] = []
+    commands: list[tuple[int, bool]] = []
+    truncated = False
+    with path.open("rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        try:
+            for _schema, channel, message, decoded in reader.iter_decoded_messages(
+                    topics=[PLAN, STATUS, CMD_VEL], log_time_order=False):
+                if channel.topic == STATUS:
+                    state = _status_state(decoded)
+                    if state is not None:
+                        states.append(state)
+                elif channel.topic == PLAN:
+                    plans.append(message.log_time)
+                else:
+                    t = decoded.twist
+                    moving = any(v != 0.0 for v in (t.linear.x, t.linear.y, t.angular.z))
+                    commands.append((message.log_time, moving))
+        except (McapError, EOFError, ValueError, OSError):
+            truncated = True
+    plans.sort()
+    commands.sort()
+    return states, plans, commands, truncated
+
+
+def check_recording(path: str | Path, n_actions: int, dt: float = 0.5,
+                    rate_hz: float = 50.0) -> list[str]:
+    """The problems of a run's recording whose planner executed n_actions (see the module
+    docstring); [] if it is complete."""
+    path = Path(path)
+    try:
+        states, plans, commands, truncated = read_run(path)
+    except (OSError, McapError, ValueError) as exc:
+        return [f"{path}: cannot read: {exc}"]
+    problems = [f"{path} ends early (truncated)"] if truncated else []
+    if not states:
+        problems.append(f"no {STATUS} at all")
+    elif not any(s in FINAL for s in states):
+        problems.append(f"{STATUS} never reaches a final state (last: {states[-1]})")
+    if len(plans) < n_actions:
+        problems.append(f"{PLAN} holds {len(plans)} messages for {n_actions} decisions")
+    need = COVERAGE * dt * rate_hz
+    bounds = plans[:n_actions] + [2**63]
+    for k in range(min(n_actions, len(plans))):
+        moving = sum(1 for t, m in commands if m and bounds[k] <= t < bounds[k + 1])
+        if moving < need:
+            problems.append(f"{CMD_VEL} has {moving} commands for action {k + 1} "
+                            f"(needs {need:.0f} of {dt * rate_hz:.0f})")
+    return problems
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point."""
+    p = argparse.ArgumentParser(description="Check that a run's MCAP holds its episode.")
+    p.add_argument("mcap", type=Path)
+    p.add_argument("--actions", type=int, required=True, help="executed actions of the run")
+    p.add_argument("--dt", type=float, default=0.5, help="action duration (s)")
+    p.add_argument("--rate", type=float, default=50.0, help="command rate (Hz)")
+    args = p.parse_args(argv)
+    if not args.mcap.is_file():
+        print(f"recording_check: error: no file {args.mcap}", file=sys.stderr)
+        return 2
+    problems = check_recording(args.mcap, args.actions, args.dt, args.rate)
+    for line in problems:
+        print(f"recording_check: {line}", file=sys.stderr)
+    if not problems:
+        print(f"{args.mcap}: complete")
+    return 1 if problems else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

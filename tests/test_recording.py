@@ -1,0 +1,92 @@
+"""A recording misses nothing: every topic of a run, from its first message.
+
+Ten short bringup episodes (push-low, mostly one action), two at a time, each checked
+from its MCAP alone; and the check itself catches a recording with a hole in it.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+from mcap.reader import make_reader
+from mcap.writer import Writer
+
+from rostools import ros_env
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT / "bringup_scripts") not in sys.path:
+    sys.path.insert(0, str(ROOT / "bringup_scripts"))
+from recording_check import CMD_VEL, PLAN, STATUS, check_recording, read_run  # noqa: E402
+
+BRINGUP = [sys.executable, str(ROOT / "bringup_scripts" / "bringup.py")]
+SEEDS = range(10)  #: tuning seeds: nothing here is reported as a result
+DOMAINS = range(73, 83)
+
+
+def _episode(tmp_path: Path, seed: int, domain: int) -> tuple[dict, Path]:
+    mcap = tmp_path / f"push-low-{seed}.mcap"
+    done = subprocess.run(BRINGUP + ["--task", "push-low", "--seed", str(seed), "--record",
+                                     str(mcap), "--domain", str(domain), "--json"],
+                          capture_output=True, text=True, timeout=180, env=ros_env(domain))
+    assert done.returncode == 0, done.stdout + done.stderr
+    return json.loads(done.stdout.strip().splitlines()[-1]), mcap
+
+
+def test_ten_short_episodes_are_recorded_whole(tmp_path: Path) -> None:
+    with ThreadPoolExecutor(2) as pool:
+        runs = list(pool.map(lambda sd: _episode(tmp_path, *sd), zip(SEEDS, DOMAINS, strict=True)))
+    for record, mcap in runs:
+        assert record["recording"] == [], record  # bringup's own check of its recording
+        states, plans, commands, truncated = read_run(mcap)
+        assert not truncated and states[-1] == "success", (mcap, states[-3:])
+        assert len(plans) >= record["n_actions"] >= 1
+        moving = sum(1 for _, m in commands if m)
+        assert moving >= 0.8 * 25 * record["n_actions"], (mcap, moving)  # 50 Hz for 0.5 s
+        assert check_recording(mcap, record["n_actions"]) == []
+        print(f"{mcap.name}: {record['n_actions']} actions, {len(plans)} plans, {moving} "
+              f"moving commands, {len(commands)} commands, last status {states[-1]}")
+
+
+def _copy_without(src: Path, dst: Path, topic: str, keep_first: int = 0) -> None:
+    """dst: src with the messages of topic left out (after its first keep_first)."""
+    with src.open("rb") as f, dst.open("wb") as out:
+        reader = make_reader(f)
+        writer = Writer(out)
+        writer.start(profile="ros2")
+        schemas: dict[int, int] = {}
+        channels: dict[int, int] = {}
+        seen = 0
+        for schema, channel, message in reader.iter_messages(log_time_order=True):
+            if schema.id not in schemas:
+                schemas[schema.id] = writer.register_schema(schema.name, schema.encoding,
+                                                            schema.data)
+            if channel.id not in channels:
+                channels[channel.id] = writer.register_channel(
+                    channel.topic, channel.message_encoding, schemas[schema.id],
+                    dict(channel.metadata))
+            if channel.topic == topic:
+                seen += 1
+                if seen > keep_first:
+                    continue
+            writer.add_message(channels[channel.id], message.log_time, message.data,
+                               message.publish_time)
+        writer.finish()
+
+
+def test_the_check_names_what_a_recording_misses(tmp_path: Path) -> None:
+    record, mcap = _episode(tmp_path, 3, 83)
+    n = record["n_actions"]
+    assert check_recording(mcap, n) == []
+    cases = {CMD_VEL: f"{CMD_VEL} has", PLAN: f"{PLAN} holds 0", STATUS: f"no {STATUS}"}
+    for topic, needle in cases.items():
+        holey = tmp_path / f"without-{topic.strip('/').replace('/', '-')}.mcap"
+        _copy_without(mcap, holey, topic)
+        problems = check_recording(holey, n)
+        assert any(needle in p for p in problems), (topic, problems)
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(mcap.read_bytes()[: mcap.stat().st_size // 2])
+    assert check_recording(cut, n)  # half a file: truncated, the end missing
