@@ -52,7 +52,8 @@ COMMAND_RATE_HZ = 50.0  #: the planner node's command rate (its default)
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:  # noqa: D102
-        self.exit(2, f"bringup: error: {message}\n")
+        one_line = message.replace("\n", "\\n")  # an argument's newline stays on one line
+        self.exit(2, f"bringup: error: {one_line}\n")
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -74,6 +75,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--robot-ip", help="ur5: the robot controller's address")
     p.add_argument("--mocap-server", help="ur5: the Motive/NatNet server's address")
     p.add_argument("--calibration", help="ur5: calibration YAML")
+    p.add_argument("--reality", default="exact", metavar="NAME|FILE",
+                   help="sim only: how the simulated cell differs from the planner's model "
+                        "(exact, mild, lab or a YAML file); the planner is not told")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="a planner setting of tamp_planner.config (dt=0.5, physics.timestep="
                         "0.01, ...) for the planner node; physics.* reach the sim bridge too")
@@ -82,11 +86,18 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                         "as the last line")
     args = p.parse_args(argv)
     from tamp_planner.config import parse_uncertainty
+    from tamp_planner.reality import RealityError, load_reality
 
     try:
         parse_uncertainty(args.uncertainty)
     except ValueError as exc:
         p.error(f"--uncertainty: {exc}")
+    try:
+        load_reality(args.reality)
+    except RealityError as exc:
+        p.error(f"--reality: {exc}")
+    if args.robot == "ur5" and args.reality != "exact":
+        p.error("--reality is for the simulated cell (the real cell is its own reality)")
     for item in args.param:
         name, eq, value = item.partition("=")
         if not eq or not name or not value:
@@ -95,8 +106,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         p.error(f"--domain must be in {DOMAIN_IDS.start}..{DOMAIN_IDS.stop - 1}")
     if args.robot == "ur5" and not (args.robot_ip and args.mocap_server and args.calibration):
         p.error("--robot ur5 needs --robot-ip, --mocap-server and --calibration")
-    if not args.real_time_factor > 0:
-        p.error("--real-time-factor must be > 0")
+    if not args.real_time_factor > 0 or args.real_time_factor == float("inf"):
+        p.error("--real-time-factor must be a finite number > 0")
+    if not 0 < args.timeout < float("inf"):
+        p.error("--timeout must be a finite number > 0")
     return args
 
 
@@ -159,6 +172,7 @@ def node_commands(args: argparse.Namespace, scene_file: Path) -> dict[str, list[
                      "-p", f"scene_file:={scene_file}", "-p", f"seed:={args.seed}",
                      "-p", f"uncertainty:={args.uncertainty}",
                      "-p", f"real_time_factor:={args.real_time_factor}",
+                     "-p", f"reality:={args.reality}",
                      *(word for pair in physics for word in pair)]
         return {"tamp-sim-bridge": execution, "tamp-planner-node": planner}
     execution = [_executable("tamp-ur5-driver"), "--ros-args",

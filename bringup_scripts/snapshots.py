@@ -2,7 +2,7 @@
 
 Script::
 
-    python bringup_scripts/snapshots.py RUN.mcap [--scene SCENE.yaml] --out DIR
+    python bringup_scripts/snapshots.py RUN.mcap [--scene SCENE.yaml] [--out DIR] [--video FILE.mp4]
 
 It reads the object and tool poses (``/optitrack/<object>/pose``, ``/ur5/tool_pose`` and the
 finger opening on ``/ur5/joint_states``, all in frame ``table``), the decisions (one
@@ -13,6 +13,11 @@ poses when the next decision was published), the end (the poses when ``/tamp/sta
 first said success or failed) with the outcome, and all of them in ``strip.png``. A file
 that ends early (a killed recorder) is read up to where it ends.
 
+``--video FILE.mp4`` renders the episode at real-time pace (25 frames per second of log
+time, from its start, the first decision's time less its ``decision_time_s``, to the
+outcome, then the end held for a second), with the action number, its speed
+(``chosen_speed`` on ``/tamp/status``) and the outcome overlaid.
+
 The scene defaults to RUN.scene.yaml, which bringup.py writes next to its recording.
 Exit status: 0 written; 2 a missing or unreadable file, a bad scene, or no decision in it.
 """
@@ -20,6 +25,7 @@ Exit status: 0 written; 2 a missing or unreadable file, a bad scene, or no decis
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import struct
 import sys
@@ -76,6 +82,8 @@ class Recording:
     poses: dict[str, Series]  #: topic -> [x, y, yaw] (m, m, rad) in frame table
     fingers: Series  #: finger opening (m) from /ur5/joint_states
     plans: list[int]  #: log time (ns) of each /tamp/plan message: one per decision
+    #: action number -> the /tamp/status values of its decision (chosen_speed, decision_time_s)
+    decisions: dict[int, dict[str, str]] = field(default_factory=dict)
     outcome: tuple[int, str, str] | None = None  #: (log time ns, state, reason), first final
     truncated: bool = False
 
@@ -137,14 +145,20 @@ def read_recording(path: Path, objects: list[str]) -> Recording:
             rec.fingers.values.append([float(msg.position[list(msg.name).index("fingers")])])
         elif topic == PLAN:
             rec.plans.append(t)
-        elif topic == STATUS and rec.outcome is None:
-            values = _status(msg)
-            if values.get("state") in FINAL:
-                rec.outcome = (t, values["state"], values.get("reason", ""))
+        elif topic == STATUS:
+            _on_status(rec, t, _status(msg))
     for series in (*rec.poses.values(), rec.fingers):
         series.sort()
     rec.plans.sort()
     return rec
+
+
+def _on_status(rec: Recording, t_ns: int, values: dict[str, str]) -> None:
+    """Note a /tamp/status: the values of each decision, the first final state."""
+    if values.get("state") == "running" and "chosen_speed" in values and "n_actions" in values:
+        rec.decisions.setdefault(int(values["n_actions"]), values)
+    if rec.outcome is None and values.get("state") in FINAL:
+        rec.outcome = (t_ns, values["state"], values.get("reason", ""))
 
 
 def state_at(world: Any, rec: Recording, t_ns: int) -> np.ndarray:
@@ -184,9 +198,8 @@ def outcome(rec: Recording) -> tuple[bool, str | None]:
     return state == "success", None if state == "success" else reason or state
 
 
-def render(mcap: Path, scene_file: Path, out: Path) -> list[Path]:
-    """Write the run's snapshots and strip to out; returns the PNG paths."""
-    from tamp_planner.render import Snapshots
+def _load(mcap: Path, scene_file: Path) -> tuple[Any, Recording]:
+    """The scene's world and the run's recording (a warning if the file ends early)."""
     from tamp_planner.scene import SceneError, load_scene
     from tamp_planner.world import World
 
@@ -196,14 +209,65 @@ def render(mcap: Path, scene_file: Path, out: Path) -> list[Path]:
     except (SceneError, OSError) as exc:
         raise SnapshotError(f"scene {scene_file}: {exc}") from None
     rec = read_recording(mcap, world.object_names)
-    first, after = sample_times(rec)
-    success, failure = outcome(rec)
     if rec.truncated:
         print(f"snapshots.py: warning: {mcap} ends early; rendered what it holds",
               file=sys.stderr)
+    return world, rec
+
+
+def render(mcap: Path, scene_file: Path, out: Path) -> list[Path]:
+    """Write the run's snapshots and strip to out; returns the PNG paths."""
+    from tamp_planner.render import Snapshots
+
+    world, rec = _load(mcap, scene_file)
+    first, after = sample_times(rec)
+    success, failure = outcome(rec)
     with closing(Snapshots(world, out)) as shots:
         return shots.episode(state_at(world, rec, first), [state_at(world, rec, t) for t in after],
                              success, failure)
+
+
+def _number(values: dict[str, str], key: str) -> float:
+    try:
+        return float(values[key])
+    except (KeyError, ValueError):
+        return float("nan")
+
+
+def episode_start(rec: Recording) -> int:
+    """Log time (ns) the episode began: its first decision's publication less its decision
+    time (as /tamp/status says), else the first pose logged; never before that pose."""
+    first_pose = min((s.times[0] for s in rec.poses.values() if s.times), default=rec.plans[0])
+    decided = _number(rec.decisions.get(1, {}), "decision_time_s")
+    if math.isnan(decided):
+        return first_pose
+    return max(first_pose, rec.plans[0] - round(decided * 1e9))
+
+
+def timeline(world: Any, rec: Recording, title: str = "") -> Any:
+    """The run as a `tamp_planner.render.Timeline`: time 0 at `episode_start`, the actions
+    starting at their /tamp/plan messages, the end at the outcome (else the last pose); the
+    state at each time as `state_at` (the poses last logged by then)."""
+    from tamp_planner.render import Timeline, outcome_caption
+
+    if not rec.plans:
+        raise SnapshotError("no decision (/tamp/plan) in the recording")
+    t0 = episode_start(rec)
+    _, after = sample_times(rec)
+    actions = [((t - t0) / 1e9, _number(rec.decisions.get(k, {}), "chosen_speed"))
+               for k, t in enumerate(rec.plans, start=1)]
+    success, failure = outcome(rec)
+    return Timeline(max(0.0, (after[-1] - t0) / 1e9),
+                    lambda t: state_at(world, rec, t0 + round(t * 1e9)), actions,
+                    outcome_caption(world, success, failure, len(rec.plans)), title)
+
+
+def render_video(mcap: Path, scene_file: Path, path: Path) -> int:
+    """Write the run as an MP4 at real-time pace to path; returns the number of frames."""
+    from tamp_planner.render import write_video
+
+    world, rec = _load(mcap, scene_file)
+    return write_video(world, timeline(world, rec, f"{mcap.name}: {world.scene.name}"), path)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -218,19 +282,32 @@ def _fail(reason: str) -> NoReturn:
 
 def main(argv: list[str] | None = None) -> int:
     """Render the snapshots of the run named on the command line."""
-    p = _Parser(description="Render snapshots of a recorded run (MCAP) as PNG files.")
+    p = _Parser(description="Render a recorded run (MCAP) as PNG snapshots and/or a video.")
     p.add_argument("mcap", type=Path, help="the run's .mcap file")
     p.add_argument("--scene", type=Path, help="scene YAML (default: RUN.scene.yaml beside it)")
-    p.add_argument("--out", type=Path, required=True, metavar="DIR")
+    p.add_argument("--out", type=Path, metavar="DIR", help="write the PNG snapshots here")
+    p.add_argument("--video", type=Path, metavar="FILE.mp4",
+                   help="write the run as an MP4 at real-time pace")
     args = p.parse_args(argv)
+    if args.out is None and args.video is None:
+        _fail("give --out DIR, --video FILE.mp4 or both")
     if not args.mcap.is_file():
         _fail(f"no such file: {args.mcap}")
     os.environ.setdefault("MUJOCO_GL", "egl")  # before tamp_planner imports mujoco
+    if args.video is not None:
+        from tamp_planner.render import video_problem
+
+        if problem := video_problem(args.video):
+            _fail(f"--video {args.video}: {problem}")
+    scene = args.scene or args.mcap.with_suffix(".scene.yaml")
     try:
-        paths = render(args.mcap, args.scene or args.mcap.with_suffix(".scene.yaml"), args.out)
+        if args.out is not None:
+            paths = render(args.mcap, scene, args.out)
+            print(f"snapshots: {', '.join(str(p) for p in paths)}")
+        if args.video is not None:
+            print(f"video: {args.video} ({render_video(args.mcap, scene, args.video)} frames)")
     except SnapshotError as exc:
         _fail(str(exc))
-    print(f"snapshots: {', '.join(str(p) for p in paths)}")
     return 0
 
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from rostools import Probe, Starter, ros_env
+from rostools import DOMAINS, Probe, Starter, ros_env
 from tamp_planner.config import PlannerConfig
 from tamp_planner.tasks import make_scene
 from tamp_planner.world import World
@@ -43,12 +43,22 @@ def _ament_prefix(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 
+@pytest.fixture(autouse=True)
+def _own_domains() -> Iterator[None]:
+    """The ROS domain ids a test took (rostools.ros_domain) are its own until it ends; set
+    up before and torn down after the test's other fixtures, so its processes and probes
+    are gone by then."""
+    yield
+    DOMAINS.release()
+
+
 @pytest.fixture
 def procs(tmp_path: Path) -> Iterator[Starter]:
     """Start processes with stdout+stderr to a file; kill whatever still runs at the end."""
     started: list[tuple[subprocess.Popen, object]] = []
 
     def start(cmd: list[str], domain: int, name: str) -> subprocess.Popen:
+        """cmd on the test's domain `domain` (rostools.ros_domain), its log in tmp_path."""
         out = open(tmp_path / f"{name}.txt", "wb")  # noqa: SIM115 - closed below
         proc = subprocess.Popen(cmd, env=ros_env(domain), stdout=out, stderr=subprocess.STDOUT)
         proc.log_path = tmp_path / f"{name}.txt"  # type: ignore[attr-defined]

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from tamp_planner.observer import Observer, Sample
 
 
@@ -44,3 +46,18 @@ def test_time_going_back_restarts_the_history() -> None:
     obs.update("object", Sample(0.5, 0.0, 0.0, 0.04, 0.0))
     assert obs.latest("object").t == 0.5
     assert not obs.at_rest(0.5)
+
+
+def test_rest_is_seen_through_millimetres_of_motion_capture_noise() -> None:
+    rng = np.random.default_rng(7)
+    for speed, expected in ((0.0, True), (0.05, False)):
+        rests = []
+        for _trial in range(20):
+            obs = Observer(["object"])
+            t = np.arange(0.0, 0.3, 1 / 120)
+            noise = 0.002 * rng.standard_normal((len(t), 3))  # the lab reality's 2 mm
+            for ti, (nx, ny, nyaw) in zip(t, noise, strict=True):
+                obs.update("object", Sample(ti, speed * ti + nx, ny, 0.04, 5 * nyaw))
+            rests.append(obs.at_rest(float(t[-1])))
+        # still: nearly always judged at rest (the old peak-to-peak test: never)
+        assert (np.mean(rests) >= 0.8) if expected else not any(rests), (speed, rests)

@@ -19,7 +19,7 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 from bringup_scripts import mcap_profile, replay  # noqa: E402
-from rostools import Starter, ros_env  # noqa: E402
+from rostools import Starter, ros_domain, ros_env  # noqa: E402
 
 RECORD = REPO / "bringup_scripts" / "record.py"
 REPLAY = REPO / "bringup_scripts" / "replay.py"
@@ -57,7 +57,8 @@ def start_recording(procs: Starter, tmp_path: Path, domain: int, duration_s: flo
         subprocess.Popen, subprocess.Popen, Path]:
     """Start the recorder and then pub_demo (which waits for the recorder's subscriptions)."""
     out = tmp_path / "run.mcap"
-    recorder = procs(_py(RECORD, "--out", out, "--domain", domain), domain, "recorder")
+    recorder = procs(_py(RECORD, "--out", out, "--domain", ros_domain(domain)), domain,
+                     "recorder")
     wait_for_text(tmp_path / "recorder.txt", "recording to", 20)
     publisher = procs(_py(PUB_DEMO, "--duration", duration_s, "--wait-subscribers", 1,
                           "--log", tmp_path / "pub.log"), domain, "pub")
@@ -162,7 +163,7 @@ def test_replay_reproduces_the_recording(procs: Starter, tmp_path: Path,
 
     monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     context = Context()
-    rclpy.init(context=context, domain_id=domain)
+    rclpy.init(context=context, domain_id=ros_domain(domain))
     received: dict[str, list[bytes]] = {POSE: [], STATUS: []}
     arrival: list[float] = []
     try:

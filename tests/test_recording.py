@@ -15,7 +15,7 @@ from pathlib import Path
 from mcap.reader import make_reader
 from mcap.writer import Writer
 
-from rostools import ros_env
+from rostools import bringup_domain, ros_env
 
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT / "bringup_scripts") not in sys.path:
@@ -30,7 +30,7 @@ DOMAINS = range(73, 83)
 def _episode(tmp_path: Path, seed: int, domain: int) -> tuple[dict, Path]:
     mcap = tmp_path / f"push-low-{seed}.mcap"
     done = subprocess.run(BRINGUP + ["--task", "push-low", "--seed", str(seed), "--record",
-                                     str(mcap), "--domain", str(domain), "--json"],
+                                     str(mcap), "--domain", bringup_domain(domain), "--json"],
                           capture_output=True, text=True, timeout=180, env=ros_env(domain))
     assert done.returncode == 0, done.stdout + done.stderr
     return json.loads(done.stdout.strip().splitlines()[-1]), mcap

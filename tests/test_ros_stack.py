@@ -22,7 +22,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from sensor_msgs.msg import JointState
 
-from rostools import START_TIMEOUT_S, Probe, Starter, ros_env
+from rostools import START_TIMEOUT_S, Probe, Starter, bringup_domain, ros_domain, ros_env
 from tamp_planner.episode import run_episode
 from tamp_planner.ros import interface
 from tamp_planner.ros.markers import status_from_msg
@@ -61,7 +61,8 @@ def _wait(predicate, what: str, timeout_s: float = START_TIMEOUT_S) -> None:
 def test_full_episode_over_ros_succeeds_and_is_recorded(tmp_path: Path) -> None:
     mcap = tmp_path / "run.mcap"
     done = subprocess.run(BRINGUP + ["--robot", "sim", "--task", "push-low", "--seed", "3",
-                                     "--record", str(mcap), "--domain", "60", "--json"],
+                                     "--record", str(mcap), "--domain", bringup_domain(60),
+                                     "--json"],
                           capture_output=True, text=True, timeout=240, env=ros_env(60))
     assert done.returncode == 0, done.stdout + done.stderr
     summary = json.loads(done.stdout.strip().splitlines()[-1])
@@ -88,15 +89,23 @@ def test_full_episode_over_ros_succeeds_and_is_recorded(tmp_path: Path) -> None:
             topics[channel.topic] = topics.get(channel.topic, 0) + 1
             if channel.topic == interface.STATUS:
                 last_status = status_from_msg(decoded)
+            if channel.topic == interface.SCENE:
+                last_scene = decoded
     for topic in (interface.body_topic("object"), interface.TOOL_POSE, interface.CMD_VEL,
                   interface.STATUS, interface.PLAN, interface.JOINT_STATES):
         assert topics.get(topic, 0) > 0, (topic, topics)
     assert last_status["state"] == "success"
+    # the scene on the wire: every object of the scene, by name, in frame table
+    assert topics.get(interface.SCENE, 0) > 0, topics
+    assert {m.text for m in last_scene.markers if m.ns == "objects"} == {
+        o.name for o in make_scene("push-low", 3).objects}
+    assert {m.header.frame_id for m in last_scene.markers} == {interface.FRAME}
 
 
 def test_a_node_that_dies_stops_the_run_and_is_named(tmp_path: Path) -> None:
     proc = subprocess.Popen(BRINGUP + ["--task", "push-high", "--seed", "1", "--planner", "mpc",
-                                       "--record", str(tmp_path / "r.mcap"), "--domain", "61"],
+                                       "--record", str(tmp_path / "r.mcap"),
+                                       "--domain", bringup_domain(61)],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             env=ros_env(61))
     try:
@@ -222,7 +231,7 @@ def test_bringup_rejects_a_bad_scene_file(tmp_path: Path) -> None:
 def test_bringup_stops_cleanly_on_sigint(tmp_path: Path) -> None:
     mcap = tmp_path / "int.mcap"
     proc = subprocess.Popen(BRINGUP + ["--task", "push-high", "--seed", "2", "--planner", "mpc",
-                                       "--record", str(mcap), "--domain", "66"],
+                                       "--record", str(mcap), "--domain", bringup_domain(66)],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             env=ros_env(66))
     try:
@@ -246,7 +255,7 @@ def test_a_planner_node_decides_against_a_replayed_recording(tmp_path: Path, pro
     """Debugging against a log: replay a recorded run's poses into a fresh planner node."""
     mcap = tmp_path / "run.mcap"
     done = subprocess.run(BRINGUP + ["--task", "push-low", "--seed", "3", "--record", str(mcap),
-                                     "--domain", "67", "--json"],
+                                     "--domain", bringup_domain(67), "--json"],
                           capture_output=True, text=True, timeout=240, env=ros_env(67))
     assert done.returncode == 0, done.stdout + done.stderr
     recorded = json.loads(done.stdout.strip().splitlines()[-1])
@@ -258,7 +267,7 @@ def test_a_planner_node_decides_against_a_replayed_recording(tmp_path: Path, pro
     probe.wait_matched(interface.CMD_VEL)  # or the first commands may go unheard
     topics = [interface.body_topic("object"), interface.TOOL_POSE, interface.JOINT_STATES]
     replay = subprocess.run([sys.executable, str(ROOT / "bringup_scripts" / "replay.py"),
-                             str(mcap), "--domain", "68", "--topics", *topics,
+                             str(mcap), "--domain", str(ros_domain(68)), "--topics", *topics,
                              "--wait-subscribers", "1"],
                             capture_output=True, text=True, timeout=120, env=ros_env(68))
     assert replay.returncode == 0, replay.stderr
@@ -275,7 +284,8 @@ def test_clutter_grasp_over_ros_closes_the_fingers_on_the_target(tmp_path: Path)
     path.write_text(lone.to_yaml())
     mcap = tmp_path / "grasp.mcap"
     done = subprocess.run(BRINGUP + ["--robot", "sim", "--scene", str(path), "--task", "clutter",
-                                     "--record", str(mcap), "--domain", "69", "--json"],
+                                     "--record", str(mcap), "--domain", bringup_domain(69),
+                                     "--json"],
                           capture_output=True, text=True, timeout=240, env=ros_env(69))
     assert done.returncode == 0, done.stdout + done.stderr
     assert json.loads(done.stdout.strip().splitlines()[-1])["success"] is True

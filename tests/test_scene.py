@@ -91,3 +91,30 @@ def test_malformed_yaml_file_gives_a_scene_error(tmp_path) -> None:
     path.write_text("")
     with pytest.raises(SceneError, match="empty"):
         load_scene(path)
+
+
+@pytest.mark.parametrize(("content", "message"), [
+    (bytes(range(128, 256)), "not UTF-8 text (byte 0x80 at line 1)"),
+    (b"task: push\nmeta: " + b"[" * 2000 + b"]" * 2000, "nested too deeply: more than 32 "
+     "levels at line 2 column 38"),
+    (b"name: a\n  task:push\n", "not valid YAML: line 2 column 3: 'task:push' continues the "
+     "value above it"),
+    (b"task: push\ntable: [\n", "not valid YAML: line 3 column 1: while parsing a flow "
+     "node, expected the node content, but found '<stream end>'"),
+    (b"task: push\n\tgoal: 1\n", "not valid YAML: line 2 column 1: while scanning for the "
+     "next token, found character '\\t' that cannot start any token"),
+    (b"- task: push\n", "must be a mapping of scene fields"),
+    (b"objects: *nowhere\n", "not valid YAML: line 1 column 10: found undefined alias"),
+    (b"a: &x [1, *x]\n", "not valid YAML: line 1 column 11: alias *x is inside the value"),
+    (b"seed: !!int ten\n", "not valid YAML: line 1 column 7: cannot make a int of 'ten'"),
+])
+def test_a_file_that_is_no_scene_says_why_in_one_line(tmp_path, content: bytes,
+                                                      message: str) -> None:
+    """The reported bugs: random bytes (was a UnicodeDecodeError), deep nesting (a
+    RecursionError), a typo that YAML folds into the value above ("task: is missing")."""
+    path = tmp_path / "bad.yaml"
+    path.write_bytes(content)
+    with pytest.raises(SceneError) as err:
+        load_scene(path)
+    assert str(err.value).startswith(message) and "\n" not in str(err.value), str(err.value)
+    assert err.value.field == ""

@@ -24,7 +24,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-from rostools import START_TIMEOUT_S, Probe, Starter, ros_env, wait_matched
+from rostools import START_TIMEOUT_S, Probe, Starter, ros_domain, ros_env, wait_matched
 from tamp_planner.config import PlannerConfig
 from tamp_planner.ros.interface import (
     CLOCK,
@@ -125,10 +125,18 @@ def test_ticker_and_delay_line() -> None:
 def test_parse_params_rejects_unknown_and_bad_values(scene_file: Path) -> None:
     p = parse_params({"scene_file": str(scene_file), "real_time_factor": 4, "use_sim_time": False})
     assert p.real_time_factor == 4.0 and p.sim_time and p.uncertainty == 0.075
+    assert p.reality.exact and p.physics_config.timestep == 0.005
+    lab = parse_params({"scene_file": str(scene_file), "reality": "lab",
+                        "physics.timestep": 0.01})
+    assert lab.reality.name == "lab" and lab.physics_config.timestep == 0.01
     for raw, name in [({"scene_file": str(scene_file), "warp_drive": True}, "warp_drive"),
                       ({}, "scene_file"),
                       ({"scene_file": str(scene_file), "watchdog_s": -1.0}, "watchdog_s"),
-                      ({"scene_file": str(scene_file), "seed": True}, "seed")]:
+                      ({"scene_file": str(scene_file), "seed": True}, "seed"),
+                      ({"scene_file": str(scene_file), "reality": "moon"}, "reality"),
+                      ({"scene_file": str(scene_file), "physics.warp": 1.0}, "physics.warp"),
+                      ({"scene_file": str(scene_file), "physics.timestep": -1.0},
+                       "physics.timestep")]:
         with pytest.raises(ParamError) as err:
             parse_params(raw)
         assert err.value.name == name
@@ -215,8 +223,8 @@ def test_watchdog_stops_the_gripper_when_commands_stop(procs: Starter, probe_on,
     probe.listen(JointState, JOINT_STATES)
     procs(bridge_cmd(clear_file, uncertainty="none"), 82, "bridge")
     probe.wait_for(JOINT_STATES)
-    commander = procs([sys.executable, str(COMMANDER), "--domain", "82", "--vy", "0.3"], 82,
-                      "commander")
+    commander = procs([sys.executable, str(COMMANDER), "--domain", str(ros_domain(82)),
+                       "--vy", "0.3"], 82, "commander")
 
     def speed(m: JointState) -> float:
         return math.hypot(m.velocity[0], m.velocity[1])

@@ -17,7 +17,7 @@ def test_sweep_writes_results_and_resumes_without_repeating(tmp_path, capsys) ->
             "--scenes", "2", "--out", str(tmp_path)]
     assert main(args) == 0
     table = capsys.readouterr().out
-    assert "| push-low | none (0) | tampc | 2 | 100% |" in table
+    assert "| push-low | none (0) | tampc | exact | 2 | 100% |" in table
     lines = (tmp_path / "results.jsonl").read_text().splitlines()
     assert len(lines) == 2
     record = json.loads(lines[0])

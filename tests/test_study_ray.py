@@ -31,7 +31,7 @@ def test_ray_backend_writes_the_same_records_and_resumes(tmp_path, capsys) -> No
     for key, record in a.items():
         assert set(b[key]) == set(record)
         assert {f: b[key][f] for f in SAME} == {f: record[f] for f in SAME}, key
-    assert "| push-high | low (0.05) | tampc | 2 |" in capsys.readouterr().out
+    assert "| push-high | low (0.05) | tampc | exact | 2 |" in capsys.readouterr().out
     # snapshots of the first seed only, as the local backend writes them
     for out in (local, ray_dir):
         (shot,) = (out / "snapshots").iterdir()
@@ -48,6 +48,14 @@ def test_ray_backend_writes_the_same_records_and_resumes(tmp_path, capsys) -> No
 def test_an_unreachable_ray_address_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch,
                                                            address) -> None:
     monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    if address == "auto":  # not another test run's local Ray, found by a process scan
+        import ray._private.services
+
+        def nothing() -> list:
+            return []
+
+        nothing.cache_clear = lambda: None  # ray clears its lru_cache on shutdown
+        monkeypatch.setattr(ray._private.services, "find_gcs_addresses", nothing)
     assert main([*SWEEP, "--out", str(tmp_path), "--ray", address]) == 2
     err = capsys.readouterr().err
     assert err.rstrip().splitlines()[-1].split("\r")[-1].startswith("tamp: error: ")

@@ -18,7 +18,8 @@ def test_pool_sweep_renders_the_first_seeds_of_each_cell(tmp_path) -> None:
     assert shots == [f"push-low-tampc-{lv}-{s}" for lv in ("low", "none") for s in (4, 5)]
     records = {study._key(r): r for r in study.load_results(tmp_path / "results.jsonl")}
     for name in shots:
-        record = records[("push-low", "tampc", name.split("-")[3], int(name.split("-")[4]))]
+        record = records[("push-low", "tampc", name.split("-")[3], int(name.split("-")[4]),
+                          "exact")]
         frames = sorted((tmp_path / "snapshots" / name).glob("*.png"))
         assert {"initial.png", "final.png", "strip.png"} <= {p.name for p in frames}
         # initial, one per middle third that exists, final: as `tamp episode --render`
@@ -30,5 +31,5 @@ def test_pool_sweep_renders_the_first_seeds_of_each_cell(tmp_path) -> None:
 def test_snapshot_keys_are_the_lowest_seeds_per_cell() -> None:
     jobs = study.grid(["push-low"], ["tampc", "mpc"], ["none"], 4, first_seed=10)
     keys = study.snapshot_keys(jobs, 2)
-    assert keys == {("push-low", p, "none", s) for p in ("tampc", "mpc") for s in (10, 11)}
+    assert keys == {("push-low", p, "none", s, "exact") for p in ("tampc", "mpc") for s in (10, 11)}
     assert study.snapshot_keys(jobs, 0) == set()

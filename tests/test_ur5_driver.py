@@ -1,9 +1,10 @@
 """Tests of the UR5 driver (tamp_ur5_driver) against loopback protocol fakes.
 
-The fakes (tests/fakes) run in this process and speak the real wire protocols on
-127.0.0.1: the real ur_rtde (in the driver's arm worker process) talks to the fake UR
-controller, the real natnet client to the fake Motive, the driver's Robotiq client to the
-fake URCap socket. The driver runs as a subprocess on its own ROS_DOMAIN_ID (20-39) with
+The fakes (tests/fakes) run in this process and speak the real wire protocols on this
+test run's own loopback address (`fakes._net.HOST`, 127.x.y.z): the real ur_rtde (in the
+driver's arm worker process) talks to the fake UR controller, the real natnet client to
+the fake Motive, the driver's Robotiq client to the fake URCap socket. The driver runs as
+a subprocess on a ROS domain of its own (named 20-39 here; rostools.ros_domain) with
 localhost-only discovery; an in-process probe node publishes commands and listens.
 
 The calibration is deliberately non-trivial: the robot base is turned 90 degrees about z
@@ -26,6 +27,7 @@ import numpy as np
 import pytest
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
+from fakes._net import HOST
 from fakes.cell import CellPhysics
 from fakes.natnet_server import FakeNatNetServer
 from fakes.robotiq import FakeRobotiq
@@ -34,7 +36,7 @@ from geometry_msgs.msg import PoseStamped, TwistStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-from rostools import START_TIMEOUT_S, Probe, Starter, ros_env, wait_matched
+from rostools import START_TIMEOUT_S, Probe, Starter, bringup_domain, ros_env, wait_matched
 from tamp_planner.ros.interface import (
     CMD_VEL,
     COMMAND_QOS,
@@ -144,7 +146,7 @@ def cell(scene: Scene):
 
 
 def driver_cmd(files: dict[str, Path], **override: object) -> list[str]:
-    params = {"robot_ip": "127.0.0.1", "mocap_server": "127.0.0.1",
+    params = {"robot_ip": HOST, "mocap_server": HOST,
               "scene_file": files["scene"], "calibration_file": files["calibration"], **override}
     args = ["--ros-args"]
     for name, value in params.items():
@@ -596,11 +598,11 @@ def test_bringup_ur5_runs_the_planner_against_the_fakes(tmp_path, files, cell, p
     ur, _, _ = cell
     mcap = tmp_path / "run.mcap"
     proc = subprocess.Popen(BRINGUP + [
-        "--robot", "ur5", "--robot-ip", "127.0.0.1", "--mocap-server", "127.0.0.1",
+        "--robot", "ur5", "--robot-ip", HOST, "--mocap-server", HOST,
         "--calibration", str(files["calibration"]), "--scene", str(files["scene"]),
-        "--task", "push-low", "--planner", "tampc", "--domain", "28", "--record", str(mcap),
-        "--timeout", "50", "--json"], env=ros_env(28), stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT, text=True)
+        "--task", "push-low", "--planner", "tampc", "--domain", bringup_domain(28),
+        "--record", str(mcap), "--timeout", "50", "--json"], env=ros_env(28),
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     t0 = time.monotonic()
     try:
         probe = Probe(28)

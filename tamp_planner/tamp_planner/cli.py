@@ -23,6 +23,7 @@ from .config import TIME_LIMIT_S, UNCERTAINTY_LEVELS, parse_uncertainty
 from .episode import EpisodeResult, run_episode
 from .planners import PLANNERS
 from .scene import Scene, SceneError, load_scene
+from .seeds import EVALUATION_FIRST
 from .task import task_of
 from .tasks import GENERATORS, make_scene
 
@@ -31,7 +32,18 @@ class _Parser(argparse.ArgumentParser):
     """argparse that prints a one-line reason and exits 2 on bad flags."""
 
     def error(self, message: str) -> None:  # noqa: D102
-        self.exit(2, f"tamp: error: {message}\n")
+        one_line = message.replace("\n", "\\n")  # an argument's newline stays on one line
+        self.exit(2, f"tamp: error: {one_line}\n")
+
+
+def _seed(text: str) -> int:
+    try:
+        seed = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}") from None
+    if seed < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {seed}")
+    return seed
 
 
 def _uncertainty(text: str) -> float:
@@ -41,19 +53,40 @@ def _uncertainty(text: str) -> float:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+def _reality(text: str):
+    from .reality import RealityError, load_reality
+
+    try:
+        return load_reality(text)
+    except RealityError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _realities(text: str) -> list[str]:
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    for name in names:
+        _reality(name)
+    if not names:
+        raise argparse.ArgumentTypeError("no reality given")
+    return names
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="tamp", description="Task-adaptive pushing: planning core commands.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     sc = sub.add_parser("scene", help="print a generated scene as YAML")
     sc.add_argument("--task", required=True, choices=sorted(GENERATORS))
-    sc.add_argument("--seed", type=int, required=True)
+    sc.add_argument("--seed", type=_seed, required=True)
     ep = sub.add_parser("episode", help="run one closed-loop episode in-process")
     ep.add_argument("--task", required=True, choices=sorted(GENERATORS))
     ep.add_argument("--planner", default="tampc", choices=PLANNERS)
     ep.add_argument("--uncertainty", type=_uncertainty, default=UNCERTAINTY_LEVELS["medium"],
                     metavar="none|low|medium|high|B",
                     help="slope b of the noise variance b*||u|| (default: medium = 0.075)")
-    ep.add_argument("--seed", type=int, default=0, help="scene seed and random streams")
+    ep.add_argument("--seed", type=_seed, default=0, help="scene seed and random streams")
+    ep.add_argument("--reality", type=_reality, default=None, metavar="NAME|FILE",
+                    help="how the execution world differs from the planner's model: exact "
+                         "(default), mild, lab or a YAML file; the planner is not told")
     ep.add_argument("--scene", metavar="FILE", help="a YAML scene instead of the generated one")
     ep.add_argument("--time-limit", type=float, default=TIME_LIMIT_S, metavar="S",
                     help="fail with 'timeout' after S s of planning plus execution (default 180)")
@@ -61,12 +94,20 @@ def _parser() -> argparse.ArgumentParser:
     ep.add_argument("--progress", action="store_true", help="print each action as it runs")
     ep.add_argument("--render", metavar="DIR",
                     help="write PNG snapshots (initial, during, final, a strip) to DIR")
+    ep.add_argument("--video", metavar="FILE.mp4",
+                    help="write the episode as an MP4 at real-time pace (rendered afterwards)")
     sw = sub.add_parser("sweep", help="run a grid of seeded episodes (resumable)")
     sw.add_argument("--tasks", default="push-low,push-high", type=_names(GENERATORS))
     sw.add_argument("--planners", default=",".join(PLANNERS), type=_names(PLANNERS))
     sw.add_argument("--levels", default="none,low,medium,high", type=_levels)
-    sw.add_argument("--scenes", type=int, default=20, help="seeds 0..N-1 per cell")
-    sw.add_argument("--first-seed", type=int, default=0)
+    sw.add_argument("--scenes", type=int, default=20,
+                    help="seeds per cell, from --first-seed on")
+    sw.add_argument("--first-seed", type=_seed, default=EVALUATION_FIRST,
+                    help=f"the first seed (default {EVALUATION_FIRST}: evaluation seeds; "
+                         "tuning seeds are 0-99999)")
+    sw.add_argument("--realities", default="exact", type=_realities, metavar="R,...",
+                    help="execution-world realities (presets exact, mild, lab or YAML "
+                         "files), a sweep axis (default exact)")
     sw.add_argument("--out", required=True, metavar="DIR")
     sw.add_argument("--workers", type=int, default=None,
                     help="episodes at once on this machine (each gets cores/N threads; "
@@ -81,6 +122,15 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--snapshots", type=int, default=0, metavar="K",
                     help="render the first K seeds of each task/planner/level run now to "
                          "DIR/snapshots/<task>-<planner>-<level>-<seed>/ (default 0)")
+    ca = sub.add_parser("calibrate", help="fit the noise slope b of a cell from its recordings")
+    ca.add_argument("mcap", nargs="+", metavar="RUN.mcap", help="bringup recordings")
+    ca.add_argument("--scene", metavar="FILE",
+                    help="their scene (default: RUN.scene.yaml beside each recording)")
+    ca.add_argument("--out", metavar="FILE.json",
+                    help="write the result here (usable as --uncertainty FILE.json); the plot "
+                         "goes beside it as FILE.png (default: calibration.json/.png beside "
+                         "the first recording)")
+    ca.add_argument("--json", action="store_true", help="print one JSON object on one line")
     pl = sub.add_parser("plot", help="redraw a sweep's figures from DIR/results.jsonl")
     pl.add_argument("dir", metavar="DIR")
     be = sub.add_parser("bench", help="decision times against the physics limit")
@@ -155,7 +205,8 @@ def _sweep(args: argparse.Namespace) -> int:
         print(f"tamp: error: {bad}", file=sys.stderr)
         return 2
     out = Path(args.out)
-    jobs = study.grid(args.tasks, args.planners, args.levels, args.scenes, args.first_seed)
+    jobs = study.grid(args.tasks, args.planners, args.levels, args.scenes, args.first_seed,
+                      args.realities)
     done = len(jobs) - len({j.key for j in jobs} - {study._key(r) for r in
                                                      study.load_results(out / "results.jsonl")})
     bar = tqdm(total=len(jobs), initial=done, unit="episode", dynamic_ncols=True)
@@ -163,20 +214,53 @@ def _sweep(args: argparse.Namespace) -> int:
         for record in study.run_jobs(jobs, out, args.workers or 1, args.ray, args.ray_cpus,
                                      args.snapshots):
             bar.set_postfix_str(f"{record['task']} {record['planner']} {record['level']} "
-                                f"seed {record['scene_seed']}", refresh=False)
+                                f"{record.get('reality', 'exact')} seed {record['scene_seed']}",
+                                refresh=False)
             bar.update()
     except study.BackendError as exc:
         bar.leave = False  # the reason alone stays on screen
         bar.close()
         print(f"tamp: error: {exc}", file=sys.stderr)
         return 2
-    bar.close()
+    finally:
+        bar.close()
     keys = {j.key for j in jobs}
     records = [r for r in study.load_results(out / "results.jsonl") if study._key(r) in keys]
     rows = study.summarize(records)
     study.write_summary(rows, out / "summary.csv")
     study.plot(rows, out)
     print(study.markdown_table(rows))
+    return 0
+
+
+def _calibrate(args: argparse.Namespace) -> int:
+    from . import calibrate
+
+    if any(not p for p in args.mcap):
+        print("tamp: error: an empty recording path", file=sys.stderr)
+        return 2
+    out = Path(args.out) if args.out else Path(args.mcap[0]).with_name("calibration.json")
+    if out.suffix != ".json":
+        print(f"tamp: error: --out {out}: must name a .json file", file=sys.stderr)
+        return 2
+    try:
+        result = calibrate.calibrate([Path(p) for p in args.mcap],
+                                     Path(args.scene) if args.scene else None,
+                                     out.with_suffix(".png"))
+    except calibrate.CalibrationError as exc:
+        print(f"tamp: error: {exc}", file=sys.stderr)
+        return 2
+    calibrate.write(result, out)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(result["verdict"])
+        for row in result["by_speed"]:
+            print(f"  {row['mean_speed_m_s']:.2f} m/s: {row['n_actions']} actions, "
+                  f"b = {row['b']:.3g} [{row['ci95'][0]:.3g}, {row['ci95'][1]:.3g}], "
+                  f"scatter {1000 * row['observed_rms_m']:.1f} mm observed, "
+                  f"{1000 * row['predicted_rms_m']:.1f} mm predicted")
+        print(f"written {out} and {result['plot']}")
     return 0
 
 
@@ -222,6 +306,7 @@ def _episode(args: argparse.Namespace) -> int:
         return 2
 
     states = []
+    frames: list = []  # (simulated time s, state) every few steps, for --video
 
     def on_action(i: int, decision, state) -> None:
         states.append(state)
@@ -232,11 +317,27 @@ def _episode(args: argparse.Namespace) -> int:
     if not args.time_limit > 0:
         print("tamp: error: --time-limit must be > 0", file=sys.stderr)
         return 2
+    if args.video:
+        from .render import video_problem
+
+        if problem := video_problem(args.video):
+            print(f"tamp: error: --video {args.video}: {problem}", file=sys.stderr)
+            return 2
     result = run_episode(scene, args.planner, args.uncertainty, args.seed, task_of(scene).config(),
-                         time_limit_s=args.time_limit, on_action=on_action)
+                         time_limit_s=args.time_limit, on_action=on_action,
+                         reality=args.reality,
+                         on_step=(lambda x: frames.append((float(x[0]), x))) if args.video
+                         else None)
     print(json.dumps(result.to_dict()) if args.json else _summary(result))
     if args.render:
         _render(scene, states, result, Path(args.render))
+    if args.video:
+        from .render import episode_video
+        from .world import World
+
+        start = World(scene).get_state()
+        n = episode_video(scene, states, result, Path(args.video), [(0.0, start), *frames])
+        print(f"video: {args.video} ({n} frames)", file=sys.stderr)
     return 0 if result.success else 1
 
 
@@ -259,6 +360,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _bench(args)
     if args.command == "plot":
         return _plot(args)
+    if args.command == "calibrate":
+        return _calibrate(args)
     return _episode(args)
 
 

@@ -18,8 +18,27 @@ UNCERTAINTY_LEVELS: dict[str, float] = {"none": 0.0, "low": 0.05, "medium": 0.07
 TIME_LIMIT_S = 180.0
 
 
+def calibrated_b(path: str) -> float:
+    """The slope b in a file written by `tamp calibrate --out` (JSON with a key `b`).
+    Raises ValueError naming the file and the problem."""
+    import json
+
+    try:
+        with open(path, encoding="utf-8") as f:
+            b = json.load(f)["b"]
+    except OSError as exc:
+        raise ValueError(f"uncertainty file {path}: cannot read: {exc.strerror or exc}") from None
+    except (ValueError, KeyError, TypeError):
+        raise ValueError(f"uncertainty file {path}: not a `tamp calibrate` result "
+                         "(JSON with a number `b`)") from None
+    if isinstance(b, bool) or not isinstance(b, (int, float)) or not math.isfinite(b) or b < 0:
+        raise ValueError(f"uncertainty file {path}: b must be a finite number >= 0, got {b!r}")
+    return float(b)
+
+
 def parse_uncertainty(level: str | float) -> float:
-    """Turn a level name (none/low/medium/high) or a number into the slope b >= 0.
+    """Turn a level name (none/low/medium/high), a number, or the JSON file `tamp calibrate
+    --out` writes, into the slope b >= 0.
 
     Raises ValueError naming the accepted values for anything else.
     """
@@ -31,9 +50,12 @@ def parse_uncertainty(level: str | float) -> float:
         try:
             b = float(level)
         except (TypeError, ValueError):
+            if isinstance(level, str) and level.endswith((".json", ".yaml", ".yml")):
+                return calibrated_b(level)
             names = ", ".join(UNCERTAINTY_LEVELS)
             raise ValueError(
-                f"uncertainty must be one of {names} or a number >= 0, got {level!r}"
+                f"uncertainty must be one of {names}, a number >= 0 or a file written by "
+                f"`tamp calibrate`, got {level!r}"
             ) from None
     if not math.isfinite(b) or b < 0.0:
         raise ValueError(f"uncertainty b must be a finite number >= 0, got {level!r}")
@@ -169,6 +191,9 @@ class PlannerConfig:
             "mpc_horizon": self.mpc_horizon >= 1,
             "max_linear_speed": self.max_linear_speed > 0,
             "physics.noise_reach": self.physics.noise_reach is None or self.physics.noise_reach > 0,
+            "physics.timestep": self.physics.timestep > 0,
+            "physics.noise_period": self.physics.noise_period > 0,
+            "physics.solver_iterations": self.physics.solver_iterations >= 1,
         }
         bad = [name for name, ok in checks.items() if not ok]
         if bad:

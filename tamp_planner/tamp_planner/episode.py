@@ -24,7 +24,8 @@ import numpy as np
 
 from .config import TIME_LIMIT_S, PlannerConfig
 from .planners import Decision, Planner, make_planner
-from .rollout import Rollouts
+from .reality import Cell, Reality, draw
+from .rollout import Rollouts, per_step
 from .scene import Scene
 from .streams import episode_streams
 from .task import Task, task_of
@@ -55,6 +56,7 @@ class EpisodeResult:
     final_goal_distance_m: float = 0.0
     scene: str = ""
     dropped_objects: list[str] = field(default_factory=list)  #: names, when failure is dropped
+    reality: str = "exact"  #: the execution world's reality (`tamp_planner.reality`)
 
     def to_dict(self) -> dict:
         """Plain dict for JSON."""
@@ -168,12 +170,14 @@ class Names:
     uncertainty_b: float
     seed: int
     scene: str
+    reality: str = "exact"
 
     @classmethod
-    def of(cls, scene: Scene, planner: str, b: float, seed: int) -> Names:
+    def of(cls, scene: Scene, planner: str, b: float, seed: int, reality: str = "exact"
+           ) -> Names:
         """The names of an episode of `scene`."""
         return cls(str(scene.meta.get("generator", scene.task)), planner, float(b), seed,
-                   scene.name)
+                   scene.name, reality)
 
 
 def _step(task: Task, world: World, cfg: PlannerConfig, execution: Execution,
@@ -230,43 +234,85 @@ def run_loop(world: World, policy: Planner, execution: Execution, cfg: PlannerCo
         planning_time_s=progress.planning_s, execution_time_s=progress.execution_s,
         decision_times_s=progress.decisions,
         final_goal_distance_m=task.goal_distance(world, obs.state), scene=names.scene,
-        dropped_objects=dropped_objects(world, obs.state, obs.heights),
+        dropped_objects=dropped_objects(world, obs.state, obs.heights), reality=names.reality,
     )
 
 
 class Executor:
     """The in-process execution side: a stochastic MuJoCo world that runs an action for
-    dt, then lets things settle (t_rest, longer up to MAX_SETTLE_S while still moving)."""
+    dt, then lets things settle (t_rest, longer up to MAX_SETTLE_S while still moving).
+
+    cell: the execution world as it really is (`reality.draw`): its own scene, physics and
+    b, observed with motion-capture noise (drawn from `sensing`) and latency (added to the
+    time), commands acting command_latency_s late. None: the planner's model, b, exact.
+    on_step(state): called with every STEP_REPORT_S of simulated states (for a video)."""
+
+    STEP_REPORT_S = 0.04  #: s of simulated time between the states given to on_step
 
     def __init__(self, scene: Scene, cfg: PlannerConfig, b: float,
-                 rng: np.random.Generator) -> None:
-        self.world = World(scene, cfg.physics)
-        self.cfg, self.b, self.rng = cfg, b, rng
+                 rng: np.random.Generator, cell: Cell | None = None,
+                 sensing: np.random.Generator | None = None,
+                 on_step: Callable[[np.ndarray], None] | None = None) -> None:
+        self.cell = cell or Cell(scene, cfg.physics, b)
+        self.world = World(self.cell.scene, self.cell.physics, self.cell.com_offsets)
+        self.cfg, self.b, self.rng = cfg, self.cell.b, rng
+        self.sensing = sensing or np.random.default_rng(0)
         self.rollouts = Rollouts(self.world, nthread=1)
         self.state = self.world.get_state()
+        self.on_step = on_step
+
+    def _run(self, ctrl: np.ndarray, b: float = 0.0) -> None:
+        """Run the (T, NU) commands from the current state (noise of slope b), reporting
+        the states to on_step."""
+        states = self.rollouts.run(self.state, ctrl[None], b, self.rng if b else None)[0]
+        if self.on_step is not None:
+            k = max(1, round(self.STEP_REPORT_S / self.world.physics.timestep))
+            for state in states[k - 1::k]:
+                self.on_step(state)
+        self.state = states[-1]
 
     def begin(self) -> None:
         """Nothing to wait for: the world starts at rest."""
 
     def observe(self) -> Observation:
-        """The world's own state: the planner sees it exactly."""
-        return Observation(self.state)
+        """The world's state as motion capture gives it: the objects' planar poses with the
+        cell's noise (exact in the planner's model)."""
+        c = self.cell
+        if c.mocap_noise_m == 0.0 and c.mocap_noise_rad == 0.0:
+            return Observation(self.state)
+        poses = self.world.object_poses(self.state)
+        std = np.array([c.mocap_noise_m, c.mocap_noise_m, c.mocap_noise_rad])
+        noise = std * self.sensing.standard_normal(poses.shape)
+        noisy = self.world.with_poses(self.state, objects=poses + noise)
+        v = slice(self.world.index.qvel0, self.world.index.qvel0 + self.world.model.nv)
+        noisy[v] = self.state[v]  # the speeds stay the world's (rest is judged on them)
+        return Observation(noisy)
 
     def execute(self, action: np.ndarray) -> float:
         """Apply one action; returns the simulated execution time (s) it took."""
-        cfg = self.cfg
-        _, settled = self.rollouts.sequences(self.state, action[None, None], np.ones(1, int),
-                                             cfg.steps_per_action, cfg.settle_steps,
-                                             self.b, self.rng)
-        self.state = settled[0]
-        return self._settle(cfg.dt + cfg.t_rest)
+        cfg, lag = self.cfg, self._lag()
+        if self.on_step is None:
+            _, settled = self.rollouts.sequences(self.state, action[None, None],
+                                                 np.ones(1, int), cfg.steps_per_action,
+                                                 cfg.settle_steps, self.b, self.rng)
+            self.state = settled[0]
+        else:  # the same rollout, every state kept (tests/test_video.py checks it)
+            self._run(per_step(action[None, None], cfg.steps_per_action, cfg.settle_steps)[0],
+                      self.b)
+        return self._settle(cfg.dt + cfg.t_rest) + lag + self.cell.mocap_latency_s
+
+    def _lag(self) -> float:
+        """Let the command latency pass with the old (zero) command; returns it (s)."""
+        steps = round(self.cell.command_latency_s / self.world.physics.timestep)
+        if steps:
+            self._run(np.zeros((steps, NU)))
+        return steps * self.world.physics.timestep
 
     def final_step(self, action: np.ndarray, seconds: float) -> float:
         """Hold action (the grasp) for `seconds`; returns the time (s) it took."""
         h = self.world.physics.timestep
         steps = round(seconds / h)
-        ctrl = np.broadcast_to(action, (1, steps, NU))
-        self.state = self.rollouts.run(self.state, ctrl, self.b, self.rng)[0, -1]
+        self._run(np.broadcast_to(action, (steps, NU)), self.b)
         return steps * h
 
     def _settle(self, elapsed: float) -> float:
@@ -274,8 +320,7 @@ class Executor:
         cfg, h = self.cfg, self.world.physics.timestep
         chunk = max(1, round(0.1 / h))
         while not at_rest(self.world, self.state) and elapsed < cfg.dt + cfg.t_rest + MAX_SETTLE_S:
-            states = self.rollouts.run(self.state, np.zeros((1, chunk, NU)))
-            self.state = states[0, -1]
+            self._run(np.zeros((chunk, NU)))
             elapsed += chunk * h
         return elapsed
 
@@ -287,21 +332,27 @@ class Executor:
 def run_episode(scene: Scene, planner: str, b: float, seed: int,
                 cfg: PlannerConfig | None = None, time_limit_s: float = TIME_LIMIT_S,
                 on_action: Callable[[int, Decision, np.ndarray], None] | None = None,
-                ) -> EpisodeResult:
+                reality: Reality | None = None,
+                on_step: Callable[[np.ndarray], None] | None = None) -> EpisodeResult:
     """Run one closed-loop episode in this process and return its outcome.
 
-    The planner's evaluation assumes the same uncertainty b as the execution world. The
-    planner and execution streams come from `episode_streams(seed)`. on_action(i,
-    decision, state_after) is called after each executed action.
+    The planner's evaluation assumes uncertainty b; the execution world is the planner's
+    model with the same b unless a `reality` says otherwise (drawn per episode from the
+    `cell` stream; the planner is not told). The streams come from `episode_streams(seed)`.
+    on_action(i, decision, state_after) is called after each executed action, on_step(state)
+    with the execution world's states every Executor.STEP_REPORT_S (for a video).
     """
     cfg = cfg or task_of(scene).config()
     streams = episode_streams(seed)
+    reality = reality or Reality()
     plan_world = World(scene, cfg.physics)
     agent = make_planner(planner, plan_world, cfg, b, streams.planner)
-    executor = Executor(scene, cfg, b, streams.execution)
+    cell = draw(reality, scene, cfg.physics, b, streams.cell)
+    executor = Executor(scene, cfg, b, streams.execution, cell, streams.sensing, on_step)
+    names = Names.of(scene, planner, b, seed, reality.name)
     try:
-        return run_loop(plan_world, agent, executor, cfg, Names.of(scene, planner, b, seed),
-                        time_limit_s, on_action=on_action)
+        return run_loop(plan_world, agent, executor, cfg, names, time_limit_s,
+                        on_action=on_action)
     finally:
         agent.close()
         executor.close()

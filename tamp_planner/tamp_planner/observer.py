@@ -2,8 +2,12 @@
 
 Pure logic, no ROS: the planner node feeds it poses with their receive times (node clock,
 seconds); tests feed it numbers. A body is healthy when its last pose is finite and
-younger than `max_age_s`; the scene is at rest when no body moved more than
-`rest_tolerance_m` (or rotated more than 10x that in radians) within `rest_window_s`.
+younger than `max_age_s`; the scene is at rest when no body's speed over the last
+`rest_window_s` exceeds `rest_tolerance_m / rest_window_s` (1.3 cm/s; 10x that in rad/s
+for yaw). The speed is the least-squares slope of the window's samples, and the limit
+grows by two standard errors of that slope, estimated from the samples' scatter about
+the line: motion capture with millimetres of noise (a real volume, reality `lab`) would
+otherwise never look still (its peak-to-peak jitter alone exceeds 2 mm).
 """
 
 from __future__ import annotations
@@ -35,6 +39,20 @@ class Sample:
     def finite(self) -> bool:
         """No NaN or infinity in the pose."""
         return all(math.isfinite(v) for v in (self.x, self.y, self.z, self.yaw))
+
+
+def still(t: np.ndarray, x: np.ndarray, limit: float) -> bool:
+    """Whether samples x (n, k) at times t (n,) (s) move slower than `limit` (units/s) in
+    every column: the least-squares slope within limit plus two of its standard errors."""
+    t0 = t - t.mean()
+    spread = float(t0 @ t0)
+    if len(t) < 3 or spread <= 0.0:
+        return bool(np.ptp(x, axis=0).max() <= limit * max(float(np.ptp(t)), 1e-9))
+    centred = x - x.mean(axis=0)
+    slope = (t0 @ centred) / spread
+    resid = centred - np.outer(t0, slope)
+    se = np.sqrt((resid**2).sum(axis=0) / (len(t) - 2) / spread)
+    return bool(np.all(np.abs(slope) <= limit + 2.0 * se))
 
 
 class Observer:
@@ -92,10 +110,11 @@ class Observer:
             oldest, recent = self._window(body, now - self.rest_window_s)
             if oldest is None or oldest > now - self.rest_window_s * 0.9 or len(recent) < 2:
                 return False
+            t = np.array([s.t for s in recent])
             xy = np.array([[s.x, s.y] for s in recent])
-            yaw = np.unwrap([s.yaw for s in recent])
-            if np.ptp(xy, axis=0).max() > self.rest_tolerance_m or \
-                    np.ptp(yaw) > 10 * self.rest_tolerance_m:
+            yaw = np.unwrap([s.yaw for s in recent])[:, None]
+            limit = self.rest_tolerance_m / self.rest_window_s
+            if not (still(t, xy, limit) and still(t, yaw, 10 * limit)):
                 return False
         return True
 

@@ -128,11 +128,16 @@ class Rollouts:
     #: a batch of B rows is split into about this many tasks per thread, for balance
     CHUNKS_PER_THREAD = 4
 
-    def __init__(self, world: World, nthread: int | None = None) -> None:
+    def __init__(self, world: World, nthread: int | None = None,
+                 gripper_noise: bool = True) -> None:
+        """gripper_noise=False: Eq. 11's noise on the objects only (`tamp calibrate`, which
+        replays the gripper's recorded motion: its noise is already in it)."""
         self.world = world
         self.nthread = max(1, nthread if nthread is not None else (os.cpu_count() or 1))
         self._team = Team(world.model, self.nthread)
         self._scale = noise_force_scale(world)
+        if not gripper_noise:
+            self._scale[world.index.grip_dof] = 0.0
         self.steps_simulated = 0  #: running count of physics steps, for benchmarks
         #: when a list, every batch's (x0, per-step inputs, control_spec) is appended
         #: (benchmarks replay them through bare `mujoco.rollout`)

@@ -17,6 +17,13 @@ A scene file looks like::
       - {name: box0, shape: box, size: [0.06, 0.06, 0.04], mass: 0.5, friction: 0.4,
          pose: [0.0, -0.2, 0.0], target: true}
     gripper: {pose: [0.0, -0.34, 0.0], opening: 0.05}
+
+Every number is finite and at most MAX_MAGNITUDE (1000) in size: a tabletop scene has no
+larger length, mass or friction, and a larger one would only overflow the physics. A bad
+file or field is a SceneError with a one-line message that starts with the field
+("objects[0].mass: must be > 0, got -1.0"), or, for the file as a whole, says what is wrong
+with it ("not valid YAML: line 3 column 7: ...", "not UTF-8 text ...", "nested too deeply
+...", "cannot read: No such file or directory", "is empty (no YAML document)").
 """
 
 from __future__ import annotations
@@ -30,18 +37,22 @@ from typing import Any
 import numpy as np
 import yaml
 
+from .yamlfile import YamlFileError, key_name, one_line, read_yaml, short_repr, type_name
+
 SHAPES = ("box", "cylinder")
 #: The scene tasks (families, see `tamp_planner.task`), each with whether its scenes have a
 #: goal region: a push has one; a clutter target is grasped where it stands.
 GOAL_REGION: dict[str, bool] = {"push": True, "clutter": False}
 TASKS = tuple(GOAL_REGION)
+MAX_MAGNITUDE = 1e3  #: the largest number a scene may hold (m, kg, rad, friction)
 
 
 class SceneError(ValueError):
-    """A scene file or dict is malformed; the message starts with the offending field."""
+    """A scene file or dict is malformed; the message (one line) starts with the offending
+    field, or is the problem alone when it is the file's (`field` is then "")."""
 
     def __init__(self, field_path: str, problem: str) -> None:
-        super().__init__(f"{field_path}: {problem}")
+        super().__init__(one_line(f"{field_path}: {problem}" if field_path else problem))
         self.field = field_path
 
 
@@ -185,33 +196,42 @@ def _lists(x: Any) -> Any:
 
 def _number(value: Any, path: str, *, positive: bool = False, nonneg: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise SceneError(path, f"must be a number, got {value!r}")
-    v = float(value)
+        raise SceneError(path, f"must be a number, got {short_repr(value)}")
+    try:
+        v = float(value)
+    except OverflowError:  # an integer beyond float
+        v = math.inf
     if not math.isfinite(v):
-        raise SceneError(path, f"must be finite, got {value!r}")
+        raise SceneError(path, f"must be finite, got {short_repr(value)}")
     if positive and v <= 0:
-        raise SceneError(path, f"must be > 0, got {value!r}")
+        raise SceneError(path, f"must be > 0, got {short_repr(value)}")
     if nonneg and v < 0:
-        raise SceneError(path, f"must be >= 0, got {value!r}")
+        raise SceneError(path, f"must be >= 0, got {short_repr(value)}")
+    if abs(v) > MAX_MAGNITUDE:
+        raise SceneError(path, f"must be at most {MAX_MAGNITUDE:g} in size, got "
+                         f"{short_repr(value)}")
     return v
 
 
 def _vector(value: Any, path: str, n: int, **kw: bool) -> tuple[float, ...]:
-    if not isinstance(value, Sequence) or isinstance(value, str) or len(value) != n:
-        raise SceneError(path, f"must be a list of {n} numbers, got {value!r}")
+    if not isinstance(value, (list, tuple)) or len(value) != n:
+        raise SceneError(path, f"must be a list of {n} numbers, got {short_repr(value)}")
     return tuple(_number(v, f"{path}[{i}]", **kw) for i, v in enumerate(value))
 
 
 def _mapping(value: Any, path: str, required: Sequence[str],
              optional: Sequence[str] = ()) -> Mapping:
     if not isinstance(value, Mapping):
-        raise SceneError(path, f"must be a mapping, got {type(value).__name__}")
+        if not path:
+            raise SceneError("", "must be a mapping of scene fields (task, table, objects, "
+                             f"gripper, ...), got {type_name(value)}")
+        raise SceneError(path, f"must be a mapping, got {type_name(value)}")
     for key in required:
         if key not in value:
             raise SceneError(f"{path}.{key}" if path else key, "is missing")
     unknown = set(value) - set(required) - set(optional)
     if unknown:
-        name = sorted(map(str, unknown))[0]
+        name = sorted(map(key_name, unknown))[0]
         raise SceneError(f"{path}.{name}" if path else name, "unknown field")
     return value
 
@@ -221,17 +241,19 @@ def _parse_object(d: Any, path: str) -> ObjectSpec:
                  ["target", "rgba"])
     name = d["name"]
     if not isinstance(name, str) or not name.isidentifier():
-        raise SceneError(f"{path}.name", f"must be an identifier-like string, got {name!r}")
+        raise SceneError(f"{path}.name",
+                         f"must be an identifier-like string, got {short_repr(name)}")
     shape = d["shape"]
-    if shape not in SHAPES:
-        raise SceneError(f"{path}.shape", f"must be one of {', '.join(SHAPES)}, got {shape!r}")
+    if not isinstance(shape, str) or shape not in SHAPES:
+        raise SceneError(f"{path}.shape",
+                         f"must be one of {', '.join(SHAPES)}, got {short_repr(shape)}")
     size = _vector(d["size"], f"{path}.size", 3 if shape == "box" else 2, positive=True)
     rgba = None
     if d.get("rgba") is not None:
         rgba = _vector(d["rgba"], f"{path}.rgba", 4, nonneg=True)
     target = d.get("target", False)
     if not isinstance(target, bool):
-        raise SceneError(f"{path}.target", f"must be true or false, got {target!r}")
+        raise SceneError(f"{path}.target", f"must be true or false, got {short_repr(target)}")
     return ObjectSpec(
         name=name, shape=shape, size=size,
         mass=_number(d["mass"], f"{path}.mass", positive=True),
@@ -292,8 +314,8 @@ def scene_from_dict(d: Any) -> Scene:
     d = _mapping(d, "", ["task", "table", "objects", "gripper"],
                  ["name", "safe_margin", "meta", "goal"])
     task = d["task"]
-    if task not in TASKS:
-        raise SceneError("task", f"must be one of {', '.join(TASKS)}, got {task!r}")
+    if not isinstance(task, str) or task not in TASKS:
+        raise SceneError("task", f"must be one of {', '.join(TASKS)}, got {short_repr(task)}")
     table = _parse_table(d["table"])
     goal = _parse_goal(d.get("goal"), task)
     objs = d["objects"]
@@ -307,26 +329,25 @@ def scene_from_dict(d: Any) -> Scene:
     if sum(o.target for o in objects) != 1:
         raise SceneError("objects", "exactly one object must have target: true")
     for i, o in enumerate(objects):
-        if table.distance_outside(np.array(o.pose[:2])) > 0:
+        if table.distance_outside(np.array(o.pose[:2])) > 0:  # no overflow: |numbers| <= 1e3
             raise SceneError(f"objects[{i}].pose", f"{o.name} is not on the table")
     margin = _number(d.get("safe_margin", 0.05), "safe_margin", nonneg=True)
     meta = d.get("meta") or {}
     if not isinstance(meta, Mapping):
         raise SceneError("meta", "must be a mapping")
     name = d.get("name", "scene")
+    if isinstance(name, (list, tuple, set, Mapping, bytes)):
+        raise SceneError("name", f"must be a string, got {type_name(name)}")
     return Scene(name=str(name), task=task, table=table, safe_margin=margin, goal=goal,
                  objects=objects, gripper=_parse_gripper(d["gripper"]), meta=dict(meta))
 
 
 def load_scene(path: str | Path) -> Scene:
-    """Read and validate a YAML scene file. Raises SceneError (or OSError if unreadable)."""
-    text = Path(path).read_text()
+    """Read and validate a YAML scene file. Every failure is a SceneError with a one-line
+    message, an unreadable file (a directory, a missing file) and a file that is no YAML
+    (random bytes, a syntax error, nesting too deep) included; see the module docstring."""
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark is not None else "file"
-        raise SceneError(where, f"not valid YAML ({getattr(exc, 'problem', exc)})") from None
-    if data is None:
-        raise SceneError("file", "is empty")
+        data = read_yaml(path)
+    except YamlFileError as exc:
+        raise SceneError("", str(exc)) from None
     return scene_from_dict(data)

@@ -35,6 +35,8 @@ import numpy as np
 
 from .config import PlannerConfig, parse_uncertainty
 from .episode import run_episode
+from .reality import load_reality
+from .seeds import kind
 from .task import task_of
 from .tasks import make_scene
 
@@ -42,17 +44,18 @@ RAY_OBJECT_STORE_BYTES = 256 * 2**20  #: object store of a local Ray instance (b
 
 @dataclass(frozen=True)
 class Job:
-    """One episode of a sweep: deterministic in (task, seed, level, planner)."""
+    """One episode of a sweep: deterministic in (task, seed, level, planner, reality)."""
 
     task: str
     planner: str
     level: str
     seed: int
+    reality: str = "exact"  #: a preset name or a reality file
 
     @property
-    def key(self) -> tuple[str, str, str, int]:
+    def key(self) -> tuple[str, str, str, int, str]:
         """Identity of the episode in results.jsonl."""
-        return (self.task, self.planner, self.level, self.seed)
+        return (self.task, self.planner, self.level, self.seed, self.reality)
 
 
 def config_hash(cfg: PlannerConfig) -> str:
@@ -62,10 +65,11 @@ def config_hash(cfg: PlannerConfig) -> str:
 
 
 def grid(tasks: Iterable[str], planners: Iterable[str], levels: Iterable[str],
-         scenes: int, first_seed: int = 0) -> list[Job]:
-    """Every (task, level, planner, seed) combination, seeds first_seed.. first_seed+scenes-1."""
-    return [Job(t, p, lv, s) for t in tasks for lv in levels for p in planners
-            for s in range(first_seed, first_seed + scenes)]
+         scenes: int, first_seed: int = 0, realities: Iterable[str] = ("exact",)) -> list[Job]:
+    """Every (task, level, planner, reality, seed) combination, seeds first_seed..
+    first_seed+scenes-1."""
+    return [Job(t, p, lv, s, r) for t in tasks for lv in levels for p in planners
+            for r in realities for s in range(first_seed, first_seed + scenes)]
 
 
 def run_job(job: Job, nthread: int | None = None,
@@ -80,10 +84,11 @@ def run_job(job: Job, nthread: int | None = None,
         if states is not None:
             states.append(np.array(state))
 
-    result = run_episode(scene, job.planner,
-                         parse_uncertainty(job.level), job.seed, cfg, on_action=on_action)
+    result = run_episode(scene, job.planner, parse_uncertainty(job.level), job.seed, cfg,
+                         on_action=on_action, reality=load_reality(job.reality))
     record = result.to_dict()
-    record.update(level=job.level, scene_seed=job.seed, config_hash=config_hash(cfg))
+    record.update(level=job.level, scene_seed=job.seed, config_hash=config_hash(cfg),
+                  reality=job.reality, seeds=kind(job.seed))
     return record
 
 
@@ -100,8 +105,9 @@ def load_results(path: Path) -> list[dict]:
     return records
 
 
-def _key(record: dict) -> tuple[str, str, str, int]:
-    return (record["task"], record["planner"], record["level"], int(record["scene_seed"]))
+def _key(record: dict) -> tuple[str, str, str, int, str]:
+    return (record["task"], record["planner"], record["level"], int(record["scene_seed"]),
+            record.get("reality", "exact"))
 
 
 Work = tuple[Job, int | None, bool]  #: (job, planning threads, keep the states)
@@ -120,12 +126,13 @@ def _work(work: Work) -> Done:
     return job, record, states
 
 
-def snapshot_keys(jobs: list[Job], k: int) -> set[tuple[str, str, str, int]]:
-    """Keys of the first (lowest) k seeds of every (task, planner, level) cell."""
-    cells: dict[tuple[str, str, str], list[int]] = {}
+def snapshot_keys(jobs: list[Job], k: int) -> set[tuple[str, str, str, int, str]]:
+    """Keys of the first (lowest) k seeds of every (task, planner, level, reality) cell."""
+    cells: dict[tuple[str, str, str, str], list[int]] = {}
     for j in jobs:
-        cells.setdefault((j.task, j.planner, j.level), []).append(j.seed)
-    return {(*cell, s) for cell, seeds in cells.items() for s in sorted(set(seeds))[:k]}
+        cells.setdefault((j.task, j.planner, j.level, j.reality), []).append(j.seed)
+    return {(t, p, lv, s, r) for (t, p, lv, r), seeds in cells.items()
+            for s in sorted(set(seeds))[:k]}
 
 
 def write_snapshots(job: Job, record: dict, states: list[np.ndarray], out: Path) -> list[Path]:
@@ -134,7 +141,13 @@ def write_snapshots(job: Job, record: dict, states: list[np.ndarray], out: Path)
     from .render import render_episode
 
     return render_episode(make_scene(job.task, job.seed), states, record["success"],
-                          record["failure"], out / "snapshots" / "-".join(map(str, job.key)))
+                          record["failure"], out / "snapshots" / _snapshot_name(job))
+
+
+def _snapshot_name(job: Job) -> str:
+    """<task>-<planner>-<level>-<seed>, and -<reality> off the exact one (a file's stem)."""
+    name = f"{job.task}-{job.planner}-{job.level}-{job.seed}"
+    return name if job.reality == "exact" else f"{name}-{Path(job.reality).stem}"
 
 
 def _local(work: list[Work], workers: int) -> Iterator[Done]:
@@ -253,19 +266,21 @@ def _mean_thirds(rs: list[dict]) -> tuple[float, float]:
 
 
 def summarize(records: list[dict]) -> list[dict]:
-    """Per (task, planner, level), in order of task, planner and uncertainty: episodes,
-    success rate, mean times with 95% CI, actions, speeds."""
-    groups: dict[tuple[str, str, str], list[dict]] = {}
+    """Per (task, planner, level, reality), in order of task, planner, reality and
+    uncertainty: episodes, success rate, mean times with 95% CI, actions, speeds."""
+    groups: dict[tuple[str, str, str, str], list[dict]] = {}
     for r in records:
-        groups.setdefault((r["task"], r["planner"], r["level"]), []).append(r)
+        key = (r["task"], r["planner"], r["level"], r.get("reality", "exact"))
+        groups.setdefault(key, []).append(r)
     rows = []
-    order = sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1], kv[1][0]["uncertainty_b"]))
-    for (task, planner, level), rs in order:
+    order = sorted(groups.items(),
+                   key=lambda kv: (kv[0][0], kv[0][1], kv[0][3], kv[1][0]["uncertainty_b"]))
+    for (task, planner, level, reality), rs in order:
         total = np.array([r["total_time_s"] for r in rs])
         speeds = [s for r in rs for s in r["action_speeds"]]
         first, last = _mean_thirds(rs)
         rows.append({
-            "task": task, "planner": planner, "level": level,
+            "task": task, "planner": planner, "level": level, "reality": reality,
             "uncertainty_b": rs[0]["uncertainty_b"], "episodes": len(rs),
             "success_rate": float(np.mean([r["success"] for r in rs])),
             "mean_total_time_s": float(total.mean()), "total_time_ci95_s": _ci95(total),
@@ -290,17 +305,23 @@ def write_summary(rows: list[dict], path: Path) -> None:
 
 def markdown_table(rows: list[dict]) -> str:
     """The summary as a Markdown table."""
-    head = ("| task | level (b) | planner | episodes | success | mean actions | "
+    head = ("| task | level (b) | planner | reality | episodes | success | mean actions | "
             "mean speed (m/s) | speed first/last third (m/s) | total time (s, ±95% CI) | "
             "planning (s) |")
-    lines = [head, "|" + "---|" * 10]
+    lines = [head, "|" + "---|" * 11]
     for r in rows:
         lines.append(
             f"| {r['task']} | {r['level']} ({r['uncertainty_b']:g}) | {r['planner']} | "
+            f"{_reality_name(r)} | "
             f"{r['episodes']} | {100 * r['success_rate']:.0f}% | {r['mean_actions']:.1f} | "
             f"{r['mean_action_speed']:.2f} | {_thirds_cell(r)} | {r['mean_total_time_s']:.1f} ± "
             f"{r['total_time_ci95_s']:.1f} | {r['mean_planning_time_s']:.1f} |")
     return "\n".join(lines)
+
+
+def _reality_name(row: dict) -> str:
+    """A row's reality as a short name (a file's stem)."""
+    return Path(row.get("reality", "exact")).stem
 
 
 def _thirds_cell(row: dict) -> str:
@@ -328,13 +349,15 @@ def plot(rows: list[dict], out: Path) -> list[Path]:
     import matplotlib.pyplot as plt
 
     tasks = sorted({r["task"] for r in rows})
-    planners = sorted({r["planner"] for r in rows})
+    lines = sorted({(r["planner"], r.get("reality", "exact")) for r in rows})
+    several = len({reality for _, reality in lines}) > 1
     paths = []
     for name, ylabel in (("success_rate", "success rate (%)"), ("total_time", "total time (s)")):
         fig, axes = plt.subplots(1, len(tasks), figsize=(5 * len(tasks), 3.6), squeeze=False)
         for ax, task in zip(axes[0], tasks, strict=True):
-            for planner in planners:
-                cell = sorted((r for r in rows if r["task"] == task and r["planner"] == planner),
+            for planner, reality in lines:
+                cell = sorted((r for r in rows if r["task"] == task and r["planner"] == planner
+                               and r.get("reality", "exact") == reality),
                               key=lambda r: r["uncertainty_b"])
                 if not cell:
                     continue
@@ -348,7 +371,8 @@ def plot(rows: list[dict], out: Path) -> list[Path]:
                 else:
                     y = [r["mean_total_time_s"] for r in cell]
                     err = [r["total_time_ci95_s"] for r in cell]
-                ax.errorbar(b, y, yerr=err, marker="o", capsize=3, label=planner.upper())
+                label = planner.upper() + (f" ({Path(reality).stem})" if several else "")
+                ax.errorbar(b, y, yerr=err, marker="o", capsize=3, label=label)
             ax.set_title(task)
             ax.set_xlabel("uncertainty level b")
             ax.set_ylabel(ylabel)

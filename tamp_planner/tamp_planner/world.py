@@ -27,7 +27,19 @@ _OBJECT_RGBA = (0.85, 0.45, 0.15, 1.0)
 _TARGET_RGBA = (0.15, 0.7, 0.25, 1.0)
 
 
-def _add_object(spec: mujoco.MjSpec, obj: ObjectSpec, highlight: bool) -> None:
+def _box_inertia(obj: ObjectSpec) -> list[float]:
+    """Principal moments (kg m^2) of a uniform box or cylinder about its centre."""
+    m = obj.mass
+    if obj.shape == "box":
+        a, b, c = (2 * s for s in obj.size)
+        return [m * (b * b + c * c) / 12, m * (a * a + c * c) / 12, m * (a * a + b * b) / 12]
+    r, h = obj.size[0], 2 * obj.size[1]
+    side = m * (3 * r * r + h * h) / 12
+    return [side, side, m * r * r / 2]
+
+
+def _add_object(spec: mujoco.MjSpec, obj: ObjectSpec, highlight: bool,
+                com: tuple[float, float] = (0.0, 0.0)) -> None:
     x, y, yaw = obj.pose
     body = spec.worldbody.add_body(
         name=obj.name, pos=[x, y, obj.half_height],
@@ -40,6 +52,11 @@ def _add_object(spec: mujoco.MjSpec, obj: ObjectSpec, highlight: bool) -> None:
     body.add_geom(name=f"{obj.name}_geom", type=geom_type, size=size, mass=obj.mass,
                   friction=[obj.friction, 0.005, 0.0001], rgba=list(rgba),
                   contype=_OBJECT, conaffinity=_TABLE | _OBJECT | _GRIPPER)
+    if com != (0.0, 0.0):  # the mass centre off the shape's centre (an execution world)
+        body.explicitinertial = True
+        body.mass = obj.mass
+        body.ipos = [com[0], com[1], 0.0]
+        body.inertia = _box_inertia(obj)
 
 
 def _add_gripper(spec: mujoco.MjSpec, scene: Scene, physics: PhysicsConfig) -> None:
@@ -71,9 +88,11 @@ def _add_gripper(spec: mujoco.MjSpec, scene: Scene, physics: PhysicsConfig) -> N
         act.set_to_velocity(kv=kv)
 
 
-def build_spec(scene: Scene, physics: PhysicsConfig) -> mujoco.MjSpec:
+def build_spec(scene: Scene, physics: PhysicsConfig,
+               com_offsets: tuple[tuple[float, float], ...] = ()) -> mujoco.MjSpec:
     """The MjSpec of a scene: table rectangles, free objects, planar gripper, goal marker
-    (push tasks)."""
+    (push tasks). com_offsets: each object's planar centre-of-mass offset (m) in its frame
+    (an execution world's; default none)."""
     spec = mujoco.MjSpec()
     spec.modelname = scene.name
     spec.option.timestep = physics.timestep
@@ -93,8 +112,9 @@ def build_spec(scene: Scene, physics: PhysicsConfig) -> mujoco.MjSpec:
         spec.worldbody.add_geom(name="goal", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
                                 size=[scene.goal.radius, 0.0005, 0], pos=[gx, gy, 0.0005],
                                 rgba=[0.9, 0.1, 0.1, 0.35], contype=0, conaffinity=0, group=2)
-    for obj in scene.objects:  # a target among other objects is drawn green
-        _add_object(spec, obj, obj.target and len(scene.objects) > 1)
+    offsets = com_offsets or ((0.0, 0.0),) * len(scene.objects)
+    for obj, com in zip(scene.objects, offsets, strict=True):  # a target among others: green
+        _add_object(spec, obj, obj.target and len(scene.objects) > 1, tuple(com))
     _add_gripper(spec, scene, physics)
     spec.worldbody.add_light(pos=[0, 0, 1.5], dir=[0, 0, -1])
     return spec
@@ -142,16 +162,18 @@ class World:
     leading shape; the `*_now` variants read the world's own MjData.
     """
 
-    def __init__(self, scene: Scene, physics: PhysicsConfig | None = None) -> None:
+    def __init__(self, scene: Scene, physics: PhysicsConfig | None = None,
+                 com_offsets: tuple[tuple[float, float], ...] = ()) -> None:
         """physics: the MuJoCo settings; None takes the scene task's defaults. The model's
-        timestep is physics.timestep, the one physics step of everything built on it."""
+        timestep is physics.timestep, the one physics step of everything built on it.
+        com_offsets: the objects' centre-of-mass offsets of an execution world (m)."""
         if physics is None:
             from .task import task_of  # the task package builds on this module
 
             physics = task_of(scene).config().physics
         self.scene = scene
         self.physics = physics
-        self.spec = build_spec(scene, self.physics)
+        self.spec = build_spec(scene, self.physics, com_offsets)
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
         self.object_names = [o.name for o in scene.objects]

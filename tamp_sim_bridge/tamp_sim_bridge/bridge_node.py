@@ -68,12 +68,15 @@ class SimBridge(Node):
         self.params: BridgeParams = parse_params(given_params(self))
         p = self.params
         self.sim = ExecutionWorld(p.scene, p.uncertainty, p.seed, p.workspace_margin,
-                                  p.physics_config)
+                                  p.physics_config, p.reality)
+        cell = self.sim.cell
         self.limits = Limits(p.max_linear_speed, p.max_yaw_rate, p.max_finger_speed)
-        self.latch = CommandLatch(p.watchdog_s)
+        self.latch = CommandLatch(p.watchdog_s, latency_s=cell.command_latency_s)
+        self._noise = ((p.pose_noise_std, p.pose_noise_std) if p.pose_noise_std
+                       else (cell.mocap_noise_m, cell.mocap_noise_rad))
         self.pacer = Pacer(p.real_time_factor, self.sim.h)
         self.ticker = Ticker(1.0 / p.pose_rate_hz, self.sim.time)
-        self.delay = DelayLine(p.pose_latency_s)
+        self.delay = DelayLine(p.pose_latency_s or cell.mocap_latency_s)
         self.clamped = 0  #: commands clamped to the limits
         self.rejected = 0  #: commands ignored (NaN/inf or wrong frame)
         self.error: BaseException | None = None  #: what stopped the physics thread, if anything
@@ -89,7 +92,8 @@ class SimBridge(Node):
                 f"pose_rate_hz {p.pose_rate_hz} exceeds the physics rate; poses are published "
                 f"at most once per physics step ({1.0 / self.sim.h:.0f} Hz of sim time)")
         self.get_logger().info(
-            f"scene {p.scene.name!r} ({len(p.scene.objects)} objects), b={p.uncertainty}, "
+            f"scene {p.scene.name!r} ({len(p.scene.objects)} objects), b={self.sim.b}, "
+            f"reality {p.reality.name} {cell.draws or ''}, "
             f"seed {p.seed}, real_time_factor {p.real_time_factor}, poses at "
             f"{p.pose_rate_hz} Hz")
 
@@ -165,7 +169,7 @@ class SimBridge(Node):
                 self._clock_pub.publish(ClockMsg(clock=stamp))
             snap = self.sim.snapshot()
             self._publish_robot(snap, stamp)
-            noisy = add_pose_noise(snap, self.params.pose_noise_std, self.sim.pose_rng)
+            noisy = add_pose_noise(snap, self._noise[0], self.sim.pose_rng, self._noise[1])
             self.delay.push(t, (noisy, stamp))
         for snap, stamp in self.delay.pop_ready(t):
             self._publish_objects(snap, stamp)

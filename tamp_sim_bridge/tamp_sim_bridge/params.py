@@ -13,6 +13,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from tamp_planner.config import UNCERTAINTY_LEVELS, PhysicsConfig, PlannerConfig
+from tamp_planner.reality import PRESETS, Reality, RealityError, load_reality
 from tamp_planner.ros import params as rp
 from tamp_planner.ros.params import REQUIRED, ParamError, param
 from tamp_planner.scene import Scene
@@ -31,8 +32,13 @@ class BridgeParams:
                                "noise slope b of Eq. 11")
     real_time_factor: float = param(1.0, rp.positive, "sim s per wall s; != 1 -> /clock")
     pose_rate_hz: float = param(120.0, rp.positive, "pose and joint-state rate (sim time)")
-    pose_noise_std: float = param(0.0, rp.nonneg, "noise on object x, y (m) and yaw (rad)")
-    pose_latency_s: float = param(0.0, rp.nonneg, "capture to publish delay (sim s)")
+    pose_noise_std: float = param(0.0, rp.nonneg, "noise on object x, y (m) and yaw (rad); "
+                                                  "0: the reality's")
+    pose_latency_s: float = param(0.0, rp.nonneg, "capture to publish delay (sim s); 0: the "
+                                                  "reality's")
+    reality: Reality = param(PRESETS["exact"], lambda v: _reality(v),
+                             "how the cell differs from the planner's model: a preset "
+                             "(exact, mild, lab) or a YAML file")
     watchdog_s: float = param(0.1, rp.positive, "wall s without a command -> zero")
     max_linear_speed: float = param(PlannerConfig.max_linear_speed, rp.positive, "m/s")
     max_yaw_rate: float = param(PlannerConfig.max_yaw_rate, rp.positive, "rad/s")
@@ -47,6 +53,15 @@ class BridgeParams:
     def sim_time(self) -> bool:
         """Whether the bridge runs off real time and so publishes /clock."""
         return self.real_time_factor != 1.0
+
+
+def _reality(value: object) -> Reality:
+    if not isinstance(value, str) or not value:
+        raise ValueError(f"must be a preset name or a file, got {value!r}")
+    try:
+        return load_reality(value)
+    except RealityError as exc:
+        raise ValueError(str(exc)) from None
 
 
 def parse_params(raw: Mapping[str, object]) -> BridgeParams:

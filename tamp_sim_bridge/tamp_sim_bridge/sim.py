@@ -17,6 +17,7 @@ import numpy as np
 
 from tamp_planner.commands import clamp_planar
 from tamp_planner.config import PhysicsConfig
+from tamp_planner.reality import Cell, Reality, draw
 from tamp_planner.rollout import noise_force_scale, step_world
 from tamp_planner.scene import Scene
 from tamp_planner.streams import episode_streams
@@ -50,27 +51,42 @@ class CommandLatch:
     """The latest twist and finger command with their wall-clock arrival; thread-safe.
 
     `command()` gives the 4-vector [vx, vy, yaw_rate, finger_rate] with each part zeroed
-    once it is older than the watchdog (s), and all zero after `stop()`.
+    once it is older than the watchdog (s), and all zero after `stop()`. latency_s: a
+    command acts only this long after it arrived (a cell's command latency); the watchdog
+    counts from then.
     """
 
-    def __init__(self, watchdog_s: float, clock: Clock = time.monotonic) -> None:
-        self.watchdog_s = watchdog_s
+    def __init__(self, watchdog_s: float, clock: Clock = time.monotonic,
+                 latency_s: float = 0.0) -> None:
+        self.watchdog_s, self.latency_s = watchdog_s, latency_s
         self._clock = clock
         self._lock = threading.Lock()
         self._twist = (0.0, 0.0, 0.0)
         self._finger = 0.0
         self._t_twist = self._t_finger = -math.inf
         self._stopped = False
+        self._queue: deque[tuple[float, str, object]] = deque()  # commands not yet acting
 
     def set_twist(self, twist: tuple[float, float, float]) -> None:
         """Latch a (clamped, finite) twist (m/s, m/s, rad/s) now."""
-        with self._lock:
-            self._twist, self._t_twist = twist, self._clock()
+        self._push("twist", twist)
 
     def set_finger(self, rate: float) -> None:
         """Latch a (clamped, finite) finger velocity (m/s) now."""
+        self._push("finger", rate)
+
+    def _push(self, kind: str, value: object) -> None:
         with self._lock:
-            self._finger, self._t_finger = rate, self._clock()
+            self._queue.append((self._clock() + self.latency_s, kind, value))
+
+    def _release(self, now: float) -> None:
+        """Make the commands whose latency has passed the latest (lock held)."""
+        while self._queue and self._queue[0][0] <= now:
+            t, kind, value = self._queue.popleft()
+            if kind == "twist":
+                self._twist, self._t_twist = value, t  # type: ignore[assignment]
+            else:
+                self._finger, self._t_finger = value, t  # type: ignore[assignment]
 
     def stop(self) -> None:
         """Zero the command for good (shutdown)."""
@@ -81,6 +97,7 @@ class CommandLatch:
         """(NU,) velocity command for the next physics step, after the watchdog."""
         now = self._clock()
         with self._lock:
+            self._release(now)
             if self._stopped:
                 return np.zeros(NU)
             twist = self._twist if now - self._t_twist <= self.watchdog_s else (0.0, 0.0, 0.0)
@@ -187,11 +204,15 @@ class Snapshot:
     gripper_vel: np.ndarray  #: (4,) their velocities (m/s, m/s, rad/s, m/s)
 
 
-def add_pose_noise(snap: Snapshot, std: float, rng: np.random.Generator) -> Snapshot:
-    """The snapshot with N(0, std^2) noise on every object's x, y (m) and yaw (rad)."""
-    if std <= 0.0:
+def add_pose_noise(snap: Snapshot, std: float, rng: np.random.Generator,
+                   yaw_std: float | None = None) -> Snapshot:
+    """The snapshot with N(0, std^2) noise on every object's x, y (m) and N(0, yaw_std^2)
+    on its yaw (rad; default yaw_std = std)."""
+    yaw_std = std if yaw_std is None else yaw_std
+    if std <= 0.0 and yaw_std <= 0.0:
         return snap
-    return replace(snap, objects=snap.objects + std * rng.standard_normal(snap.objects.shape))
+    scale = np.array([std, std, yaw_std])
+    return replace(snap, objects=snap.objects + scale * rng.standard_normal(snap.objects.shape))
 
 
 class ExecutionWorld:
@@ -199,19 +220,22 @@ class ExecutionWorld:
     at a time with the velocity noise of slope b, the gripper kept inside the workspace."""
 
     def __init__(self, scene: Scene, b: float, seed: int, workspace_margin: float,
-                 physics: PhysicsConfig) -> None:
+                 physics: PhysicsConfig, reality: Reality | None = None) -> None:
         """physics: the planner's (the scene task's defaults with the same overrides);
-        seed: the episode's, whose execution and sensing streams this world draws from."""
-        self.world = World(scene, physics)
-        self.b = b
+        seed: the episode's, whose execution, sensing and cell streams this world draws
+        from; reality: how the cell differs from the planner's model (drawn here, as
+        `tamp episode --reality` draws it; default exact)."""
         streams = episode_streams(seed)
+        self.cell: Cell = draw(reality or Reality(), scene, physics, b, streams.cell)
+        self.world = World(self.cell.scene, self.cell.physics, self.cell.com_offsets)
+        self.b = self.cell.b
         self.rng = streams.execution
         self.pose_rng = streams.sensing  #: for pose noise, apart from physics
         self._scale = noise_force_scale(self.world)
         xmin, xmax, ymin, ymax = scene.table.bounds()
         m = workspace_margin
         self.box = (xmin - m, xmax + m, ymin - m, ymax + m)
-        self.h = physics.timestep
+        self.h = self.cell.physics.timestep
         self.gripper_z = float(self.world.data.xpos[self.world.model.body("gripper").id][2])
         self.workspace_stops = 0  #: steps in which the workspace limit zeroed an axis
 

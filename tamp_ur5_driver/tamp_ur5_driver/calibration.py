@@ -4,7 +4,9 @@ It holds the robot base's and the motion-capture frame's poses in the table fram
 tool's height and yaw offset, the safety limits the driver enforces on every command, and
 the gripper, motion-capture and robot settings. `load_calibration` raises
 CalibrationError naming the first bad field ("limits.max_linear_speed"); unknown fields
-are errors too, so that a typo never goes unnoticed. See
+are errors too, so that a typo never goes unnoticed. A file that cannot be read or is no
+YAML (random bytes, a syntax error, nesting too deep) is a CalibrationError too, saying
+what is wrong with the file. Every message is one line. See
 config/calibration.example.yaml for every field with its unit.
 """
 
@@ -14,16 +16,24 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
-import yaml
+from tamp_planner.yamlfile import (
+    YamlFileError,
+    key_name,
+    one_line,
+    read_yaml,
+    short_repr,
+    type_name,
+)
 
 from .geometry import Transform
 
 
 class CalibrationError(ValueError):
-    """A calibration field is missing, unknown or out of range; `field` says which."""
+    """A calibration field is missing, unknown or out of range; `field` says which ("" when
+    the file as a whole is bad: the message is then the problem alone). One line."""
 
     def __init__(self, field: str, problem: str) -> None:
-        super().__init__(f"field '{field}': {problem}")
+        super().__init__(one_line(f"field '{field}': {problem}" if field else problem))
         self.field = field
 
 
@@ -102,10 +112,15 @@ Check = Callable[[str, object], object]
 def _number(rule: str, ok: Callable[[float], bool]) -> Check:
     def check(field: str, value: object) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise CalibrationError(field, f"must be a number {rule}, got {value!r}")
-        if not math.isfinite(value) or not ok(float(value)):
-            raise CalibrationError(field, f"must be a finite number {rule}, got {value!r}")
-        return float(value)
+            raise CalibrationError(field, f"must be a number {rule}, got {short_repr(value)}")
+        try:
+            number = float(value)
+        except OverflowError:  # an integer beyond float
+            number = math.inf
+        if not math.isfinite(number) or not ok(number):
+            raise CalibrationError(field, f"must be a finite number {rule}, got "
+                                   f"{short_repr(value)}")
+        return number
     return check
 
 
@@ -117,7 +132,8 @@ NONNEG = _number(">= 0", lambda v: v >= 0)
 def _integer(lo: int, hi: int) -> Check:
     def check(field: str, value: object) -> int:
         if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-            raise CalibrationError(field, f"must be an integer in {lo}..{hi}, got {value!r}")
+            raise CalibrationError(field, f"must be an integer in {lo}..{hi}, got "
+                                   f"{short_repr(value)}")
         return value
     return check
 
@@ -125,7 +141,8 @@ def _integer(lo: int, hi: int) -> Check:
 def _vector(n: int, item: Check = FINITE) -> Check:
     def check(field: str, value: object) -> tuple:
         if not isinstance(value, (list, tuple)) or len(value) != n:
-            raise CalibrationError(field, f"must be a list of {n} numbers, got {value!r}")
+            raise CalibrationError(field, f"must be a list of {n} numbers, got "
+                                   f"{short_repr(value)}")
         return tuple(item(f"{field}[{i}]", v) for i, v in enumerate(value))
     return check
 
@@ -134,26 +151,28 @@ def _interval(item: Check = FINITE) -> Check:
     def check(field: str, value: object) -> tuple[float, float]:
         lo, hi = _vector(2, item)(field, value)
         if not lo < hi:
-            raise CalibrationError(field, f"must be [min, max] with min < max, got {value!r}")
+            raise CalibrationError(field, f"must be [min, max] with min < max, got "
+                                   f"{short_repr(value)}")
         return lo, hi
     return check
 
 
 def _boolean(field: str, value: object) -> bool:
     if not isinstance(value, bool):
-        raise CalibrationError(field, f"must be true or false, got {value!r}")
+        raise CalibrationError(field, f"must be true or false, got {short_repr(value)}")
     return value
 
 
 def _string(field: str, value: object) -> str:
     if not isinstance(value, str):
-        raise CalibrationError(field, f"must be a string, got {value!r}")
+        raise CalibrationError(field, f"must be a string, got {short_repr(value)}")
     return value
 
 
 def _names(field: str, value: object) -> tuple[str, ...]:
     if not isinstance(value, list) or not all(isinstance(v, str) and v for v in value):
-        raise CalibrationError(field, f"must be a list of rigid body names, got {value!r}")
+        raise CalibrationError(field, f"must be a list of rigid body names, got "
+                               f"{short_repr(value)}")
     return tuple(value)
 
 
@@ -163,10 +182,10 @@ def _section(raw: Mapping, name: str, checks: Mapping[str, Check], required: set
     body = raw.get(name, {} if not required else None)
     if not isinstance(body, Mapping):
         raise CalibrationError(name, "is required (a mapping)" if body is None
-                               else f"must be a mapping, got {body!r}")
-    unknown = sorted(set(body) - set(checks))
+                               else f"must be a mapping, got {type_name(body)}")
+    unknown = sorted(set(body) - set(checks), key=str)
     if unknown:
-        raise CalibrationError(f"{name}.{unknown[0]}",
+        raise CalibrationError(f"{name}.{key_name(unknown[0])}",
                                f"unknown field (known: {', '.join(checks)})")
     missing = sorted(required - set(body))
     if missing:
@@ -176,7 +195,8 @@ def _section(raw: Mapping, name: str, checks: Mapping[str, Check], required: set
 
 def _workspace(field: str, value: object) -> tuple[float, float, float, float]:
     if not isinstance(value, Mapping) or set(value) != {"x", "y"}:
-        raise CalibrationError(field, f"must be {{x: [min, max], y: [min, max]}}, got {value!r}")
+        raise CalibrationError(field, "must be {x: [min, max], y: [min, max]}, got "
+                               f"{short_repr(value)}")
     x = _interval()(f"{field}.x", value["x"])
     y = _interval()(f"{field}.y", value["y"])
     return (*x, *y)
@@ -204,10 +224,11 @@ _TOP = ("base_in_table", "mocap_in_table", "tool", "limits", "gripper", "mocap",
 def parse_calibration(raw: object) -> Calibration:
     """Validate a parsed YAML document; raises CalibrationError naming the bad field."""
     if not isinstance(raw, Mapping):
-        raise CalibrationError("<file>", f"must be a mapping of sections, got {raw!r}")
-    unknown = sorted(set(raw) - set(_TOP))
+        raise CalibrationError("", f"must be a mapping of sections ({', '.join(_TOP)}), got "
+                               f"{type_name(raw)}")
+    unknown = sorted(set(raw) - set(_TOP), key=str)
     if unknown:
-        raise CalibrationError(unknown[0], f"unknown section (known: {', '.join(_TOP)})")
+        raise CalibrationError(key_name(unknown[0]), f"unknown section (known: {', '.join(_TOP)})")
     limits_required = set(_LIMITS) - {"stop_deceleration"}
     return Calibration(
         table_from_base=_transform(raw, "base_in_table"),
@@ -221,12 +242,10 @@ def parse_calibration(raw: object) -> Calibration:
 
 
 def load_calibration(path: str) -> Calibration:
-    """Read and validate a calibration file. Raises CalibrationError (a bad field or bad
-    YAML) or OSError (unreadable)."""
-    with open(path, encoding="utf-8") as f:
-        text = f.read()
+    """Read and validate a calibration file. Every failure is a CalibrationError with a
+    one-line message: a bad field, or a file that cannot be read or is no YAML."""
     try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise CalibrationError("<file>", f"is not valid YAML: {exc}") from None
+        raw = read_yaml(path)
+    except YamlFileError as exc:
+        raise CalibrationError("", str(exc)) from None
     return parse_calibration(raw)

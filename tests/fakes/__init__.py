@@ -1,6 +1,7 @@
 """Loopback protocol fakes of the real cell, for tests without hardware.
 
-Each fake speaks the real wire protocol on 127.0.0.1 only, so that the real client
+Each fake speaks the real wire protocol on this test run's own loopback address only
+(`_net.HOST`, 127.x.y.z: two runs on one machine never collide), so that the real client
 libraries run unchanged against it:
 
 - `ur_controller.FakeURController`: a UR CB3 controller (PolyScope 3.15): RTDE on 30004,

@@ -1,15 +1,77 @@
-"""Plumbing shared by the fakes: a loopback TCP listener that hands each client to a handler
-thread, and can drop every client and refuse new ones for a while; `with` support."""
+"""Plumbing shared by the fakes: this test run's own loopback address, a TCP listener on it
+that hands each client to a handler thread, and can drop every client and refuse new ones
+for a while; `with` support.
+
+The fakes listen on the real cell's fixed ports (RTDE 30004, ...), so two test runs on one
+machine would collide on 127.0.0.1. Each run takes its own address instead: the whole of
+127.0.0.0/8 is loopback on Linux. `HOST` is chosen once per process (the pytest run), from
+its process id, as the first of a few candidates whose lock file this process can hold and
+on which every fixed port of the fakes can be bound; `TAMP_FAKES_HOST` overrides it.
+"""
 
 from __future__ import annotations
 
+import fcntl
+import os
 import socket
+import tempfile
 import threading
 import time
 from collections.abc import Callable
-from typing import Self
+from pathlib import Path
+from typing import IO, Self
 
-HOST = "127.0.0.1"  #: the fakes never listen anywhere else
+#: the fixed ports the fakes listen on: dashboard, secondary and script interfaces, RTDE,
+#: Robotiq URCap (TCP); Motive's NatNet command port (UDP)
+TCP_PORTS = (29999, 30002, 30003, 30004, 63352)
+UDP_PORTS = (1510,)
+_HOST_LOCK: list[IO[str]] = []  #: the lock file of this process's address, held to the end
+
+
+def _can_bind(host: str) -> bool:
+    """Whether every fixed port of the fakes is free on host."""
+    for kind, ports in ((socket.SOCK_STREAM, TCP_PORTS), (socket.SOCK_DGRAM, UDP_PORTS)):
+        for port in ports:
+            with socket.socket(socket.AF_INET, kind) as s:
+                if kind == socket.SOCK_STREAM:  # as Listener: TIME_WAIT of an old run is fine
+                    s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+                try:
+                    s.bind((host, port))
+                except OSError:
+                    return False
+    return True
+
+
+def candidate_hosts(pid: int, n: int = 16) -> list[str]:
+    """n loopback addresses for process pid, 127.64.1.1 to 127.123.250.250: distinct pids
+    below 3.75 million give distinct first candidates; never 127.0.x.x."""
+    out = []
+    for k in range(pid, pid + n):
+        k %= 60 * 250 * 250
+        out.append(f"127.{64 + k // 62500}.{1 + k // 250 % 250}.{1 + k % 250}")
+    return out
+
+
+def pick_host(pid: int | None = None, hold: list[IO[str]] = _HOST_LOCK) -> str:
+    """The loopback address for the fakes of process pid (default: this one), its lock file
+    appended to `hold` (see the module docstring)."""
+    if os.environ.get("TAMP_FAKES_HOST"):
+        return os.environ["TAMP_FAKES_HOST"]
+    for host in candidate_hosts(os.getpid() if pid is None else pid):
+        f = open(Path(tempfile.gettempdir()) / f"tamp-fakes-{host}.lock", "a")  # noqa: SIM115
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        if _can_bind(host):
+            hold.append(f)
+            return host
+        f.close()
+    raise RuntimeError("no free loopback address for the fakes")
+
+
+HOST = pick_host()  #: the fakes never listen anywhere else
 
 Handler = Callable[[socket.socket], None]
 

@@ -1,6 +1,6 @@
 """A fake UR CB3 controller on loopback that the real ur_rtde library runs against unchanged.
 
-What ur_rtde 1.6 needs from a controller, and what this serves (all on 127.0.0.1):
+What ur_rtde 1.6 needs from a controller, and what this serves (all on `_net.HOST`):
 
 - Dashboard server (29999): the greeting line, `PolyscopeVersion` (ur_rtde parses
   major.minor; 3.x skips the remote-control check), `stop`, `running`, `robotmode`,

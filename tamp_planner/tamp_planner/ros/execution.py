@@ -18,7 +18,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..config import PlannerConfig
-from ..episode import Interrupted, Observation
+from ..episode import MAX_SETTLE_S, Interrupted, Observation
 from ..observer import Observer
 from ..world import NU, World
 
@@ -63,7 +63,7 @@ class TopicExecution:
         start = self._now()
         self._stream(action, self.cfg.dt)
         self._sleep(self.cfg.t_rest)
-        self._wait_ready()
+        self._wait_ready(MAX_SETTLE_S)
         return self._now() - start
 
     def final_step(self, action: np.ndarray, seconds: float) -> float:
@@ -73,7 +73,7 @@ class TopicExecution:
         self._command(np.asarray(action, dtype=float))
         self._sleep(seconds)
         self._command(np.zeros(NU))
-        self._wait_ready()
+        self._wait_ready(MAX_SETTLE_S)
         return self._now() - start
 
     # --- waiting ---------------------------------------------------------------------------
@@ -88,14 +88,18 @@ class TopicExecution:
             self._check()
             time.sleep(_POLL_S)
 
-    def _wait_ready(self) -> None:
-        """Block until every body is observed, healthy and at rest."""
+    def _wait_ready(self, settle_s: float | None = None) -> None:
+        """Block until every body is observed, healthy and at rest; with settle_s, at most
+        that long (node clock) for rest once the poses are healthy, as in-process (an
+        object falling off the table never rests: the judge then sees it dropped)."""
         said = None
+        deadline = None if settle_s is None else self._now() + settle_s
         while True:
             self._check()
             now = self._now()
             problem = self.observer.problem(now)
-            if problem is None and self.observer.at_rest(now):
+            if problem is None and (self.observer.at_rest(now)
+                                    or (deadline is not None and now >= deadline)):
                 return
             if problem is not None and problem != said:
                 self._say(problem)

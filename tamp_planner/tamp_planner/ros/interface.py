@@ -29,6 +29,7 @@ CMD_VEL = "/tamp/cmd_vel"
 GRIPPER_CMD = "/tamp/gripper_cmd"
 PLAN = "/tamp/plan"
 STATUS = "/tamp/status"
+SCENE = "/tamp/scene"
 CLOCK = "/clock"
 DIAGNOSTICS = "/ur5/diagnostics"
 #: JointState names of the planar gripper (m, m, rad, m)
@@ -65,6 +66,7 @@ FIXED_TOPICS = (
     Topic(GRIPPER_CMD, "std_msgs/msg/Float64", COMMAND_QOS, "planner"),
     Topic(PLAN, "visualization_msgs/msg/MarkerArray", LATCHED_QOS, "planner"),
     Topic(STATUS, "diagnostic_msgs/msg/DiagnosticArray", LATCHED_QOS, "planner"),
+    Topic(SCENE, "visualization_msgs/msg/MarkerArray", LATCHED_QOS, "planner"),
     Topic(CLOCK, "rosgraph_msgs/msg/Clock", CLOCK_QOS, "sim bridge off real time"),
     Topic(DIAGNOSTICS, "diagnostic_msgs/msg/DiagnosticArray", RELIABLE_QOS, "UR5 driver"),
 )

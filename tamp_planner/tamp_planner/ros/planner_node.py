@@ -6,8 +6,9 @@ Subscribes to /optitrack/<body>/pose for every object of the scene and to /ur5/t
 execution side: once the objects are at rest it syncs its MuJoCo planning world from
 them, decides, streams the chosen velocity on /tamp/cmd_vel for dt, then zero, waits
 t_rest and repeats until success, failure or the time limit. It publishes /tamp/plan
-(MarkerArray) and /tamp/status (DiagnosticArray); the final status carries the episode's
-`EpisodeResult` as JSON (value `result`).
+(MarkerArray), /tamp/status (DiagnosticArray) and /tamp/scene (MarkerArray: the table,
+safe zone, goal, objects and gripper at their latest poses, 10 Hz); the final status
+carries the episode's `EpisodeResult` as JSON (value `result`).
 
 Threads: the episode loop (planning included) runs in a thread of its own; a single
 executor thread serves the pose callbacks and the 50 Hz command stream meanwhile.
@@ -63,6 +64,7 @@ from .params import (
     uncertainty,
 )
 from .runner import given_params, run_node
+from .scene_markers import scene_markers
 
 NODE_NAME = "tamp_planner"
 
@@ -112,6 +114,9 @@ class PlannerNode(Node):
         self.plan_pub = self.create_publisher(MarkerArray, interface.PLAN, interface.LATCHED_QOS)
         self.status_pub = self.create_publisher(DiagnosticArray, interface.STATUS,
                                                 interface.LATCHED_QOS)
+        self.scene_pub = self.create_publisher(MarkerArray, interface.SCENE,
+                                               interface.LATCHED_QOS)
+        self._scene_base = self.world.get_state()  # its own copy: the loop uses self.world
         for obj in self.scene.objects:
             self.create_subscription(PoseStamped, interface.body_topic(obj.name),
                                      lambda m, n=obj.name: self._on_pose(n, m),
@@ -122,6 +127,8 @@ class PlannerNode(Node):
                                  interface.SENSOR_QOS)
         self.create_timer(1.0 / p.command_rate_hz, self._stream)
         self.create_timer(0.5, self._publish_status)
+        self.create_timer(0.1, self._publish_scene)
+        self._publish_scene()  # the scene at its start poses, before any pose is heard
         self.execution = TopicExecution(
             self.world, self.cfg, self.observer, self._now, self._set_command,
             lambda: self._finger, lambda reason: self._set_status(reason=reason),
@@ -166,6 +173,18 @@ class PlannerNode(Node):
         if self._fault and status["state"] == "running":
             status["reason"] = self._fault
         self.status_pub.publish(status_msg(status, self.get_clock().now().to_msg()))
+
+    def _publish_scene(self) -> None:
+        """/tamp/scene at the latest poses of every body (the scene's start poses for a
+        body not heard yet)."""
+        state = self._scene_base
+        if all(self.observer.latest(b) is not None for b in self.observer.bodies):
+            objects = np.array([self.observer.planar(o.name) for o in self.scene.objects])
+            gripper = [*self.observer.planar(TOOL), self._finger]
+            if np.all(np.isfinite(objects)) and np.all(np.isfinite(gripper)):
+                state = self.world.with_poses(self._scene_base, objects, gripper)
+        self.scene_pub.publish(scene_markers(self.world, state,
+                                             self.get_clock().now().to_msg()))
 
     def _on_decision(self, decision: Decision, obs: Observation, progress: Progress) -> None:
         self.plan_pub.publish(plan_markers(self.world, obs.state, decision, self.cfg,

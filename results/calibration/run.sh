@@ -1,0 +1,32 @@
+#!/bin/bash
+# The calibration experiments of the README ("A cell the planner does not know"), resumable:
+# each bringup run is skipped when its record is there. MCAP recordings stay in runs/ (not
+# committed: 1-2 MB each); their records, the calibrations and plots are committed here.
+#   1. recovering a known b: the exact reality with a true b of 0.05, then 0.1, while the
+#      planner assumes medium; 10 push-high runs each on evaluation seeds 100000-100009.
+#   2. closing the loop on lab: 5 push-high runs on tuning seeds 0-4 to calibrate b (a
+#      calibration is tuning), then TAMPC with that b, with b = 0 and with b = high on
+#      lab, 20 evaluation seeds each (in-process sweep).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+PY=.venv/bin/python
+OUT=results/calibration
+runs() {  # runs NAME REALITY SEED...
+  local name=$1 reality=$2; shift 2
+  mkdir -p runs/calibration/$name
+  for s in "$@"; do
+    grep -q "\"seed\": $s," $OUT/$name.jsonl 2>/dev/null && continue
+    $PY bringup_scripts/bringup.py --task push-high --seed $s --reality $reality \
+      --record runs/calibration/$name/push-high-$s.mcap --json | tail -1 >> $OUT/$name.jsonl \
+      || true  # a failed run is recorded too (its record says why)
+  done
+}
+runs true_b005 $OUT/true_b005.yaml $(seq 100000 100009)
+runs true_b010 $OUT/true_b010.yaml $(seq 100000 100009)
+runs lab lab 0 1 2 3 4
+for name in true_b005 true_b010 lab; do
+  [ -f $OUT/$name.json ] && continue  # already calibrated
+  .venv/bin/tamp calibrate runs/calibration/$name/*.mcap --out $OUT/$name.json > $OUT/$name.txt
+done
+.venv/bin/tamp sweep --tasks push-high --planners tampc --realities lab --scenes 20 \
+  --levels $OUT/lab.json,none,high --out $OUT/closing_the_loop

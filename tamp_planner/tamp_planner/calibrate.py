@@ -1,0 +1,388 @@
+"""`tamp calibrate`: the noise slope b of a cell, from its own recordings.
+
+From each executed action of a recorded run (bringup's MCAP, of the sim bridge or of the
+real driver): the observed state at rest before it (the poses when the planner decided,
+averaged over 0.1 s), the gripper's motion as the robot reported it (`/ur5/tool_pose`
+and the fingers at 120 Hz, turned into the velocity commands that reproduce it: what the
+arm really did, with its latency, its controller's lag, and an execution side that fell
+behind real time; the commands as sent missed those, and a bridge that dropped 0.3 s of
+sim time under load biased b up), and the observed state at rest after it (the poses at
+the next decision, or at the end). Actions where the target leaves the table, observed
+or predicted, are left out: a falling object's scatter is not Eq. 11's (nor are the
+rollouts that drop it, in the model's scatter). The planning world predicts the action
+from the state before along that gripper motion: deterministically (the residual r is
+observed minus predicted, the target's x, y) and with K noisy rollouts of the planner's
+noise model (Eq. 10-11) on the objects only (the gripper's own noise is already in its
+recorded motion: counting it again found 0.065 for a true 0.1) at each slope of a small
+grid (the same random numbers at every slope), whose sample covariances S(b) give the
+model's scatter, interpolated in b (`model_cov`; not scaled from one b: friction absorbs
+weak noise, so the scatter grows faster than linearly in b, and a linear scaling from b
+= 0.1 found 0.034 for a true 0.05). The model says r ~ N(0, S(b) + R), R the motion-
+capture noise of the two averaged rest poses (estimated from their jitter in the same
+recordings). b is the maximum of that likelihood over all actions. Its 95% interval
+spans both the profile interval (the log-likelihood within 1.92 of the top) and the
+bootstrap percentile interval over the actions, which also widens where the residuals
+scatter unlike the model says (and for the Monte Carlo error of S).
+
+How well the model fits: the actions are binned by their speed and b is fitted per bin.
+If the per-bin intervals all hold the overall b, the scatter grows with ||u|| as the
+model says; otherwise the verdict says which speeds scatter more or less than it. A plot
+of observed against predicted scatter by speed goes beside the result."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .config import UNCERTAINTY_LEVELS, PlannerConfig
+from .rollout import Rollouts
+from .scene import Scene, SceneError, load_scene
+from .task import task_of
+from .world import NU, World
+
+#: slopes at which the model's scatter is simulated (b beyond the last: extrapolated)
+SCATTER_B = (0.025, 0.05, 0.1, 0.2, 0.4)
+K_ROLLOUTS = 64  #: noisy rollouts per action and slope. chosen: S within about 18%
+BOOTSTRAP = 1000  #: resamples of the actions for the interval
+#: the slopes searched: up to the last simulated one (interpolation keeps S(b) a covariance)
+B_GRID = np.concatenate([[0.0], np.geomspace(1e-4, SCATTER_B[-1], 3000)])
+REST_AVERAGE_S = 0.1  #: the rest poses are averaged over this long before a decision (s)
+CI_DROP = 1.92  #: half the 95% chi-square(1) quantile
+SPEED_BINS = (0.0, 0.1, 0.2, 0.4, math.inf)  #: m/s, for the verdict and the plot
+_MAGIC = b"\x89MCAP0\r\n"
+
+
+class CalibrationError(ValueError):
+    """A recording cannot be used (not MCAP, no executed action, another scene)."""
+
+
+@dataclass
+class Run:
+    """What one recording holds: time series by topic (log time s, values)."""
+
+    path: Path
+    poses: dict[str, list[tuple[float, np.ndarray]]] = field(default_factory=dict)
+    fingers: list[tuple[float, float]] = field(default_factory=list)
+    commands: list[tuple[float, np.ndarray]] = field(default_factory=list)
+    plans: list[float] = field(default_factory=list)
+    end: float | None = None  #: the first final /tamp/status (s)
+
+
+@dataclass(frozen=True)
+class Action:
+    """One executed action: the target's residual r (2,) (m), the model's scatter S
+    (len(SCATTER_B), 2, 2) (m^2) at each slope of SCATTER_B, the motion-capture noise R
+    (2, 2) (m^2) of its two averaged rest poses, and the mean speed (m/s) of its moving
+    commands."""
+
+    residual: np.ndarray
+    model: np.ndarray
+    noise: np.ndarray
+    speed: float
+
+
+def _yaw(q) -> float:
+    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+
+
+def read_run(path: Path, bodies: list[str]) -> Run:
+    """The poses of `bodies` and of the tool, the fingers, the commands, the decisions and
+    the end of a recording. Raises CalibrationError for a file that is not MCAP."""
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with path.open("rb") as f:
+        if f.read(8) != _MAGIC:
+            raise CalibrationError(f"{path}: not an MCAP file")
+        f.seek(0)
+        run = Run(path)
+        topics = {f"/optitrack/{b}/pose": b for b in bodies} | {"/ur5/tool_pose": "tool"}
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        try:
+            for _s, channel, message, msg in reader.iter_decoded_messages(log_time_order=False):
+                _add(run, channel.topic, message.log_time * 1e-9, msg, topics)
+        except (McapError, EOFError, ValueError, OSError, AssertionError):
+            pass  # a truncated file: what it holds up to there
+    for series in (run.fingers, run.commands, *run.poses.values()):
+        series.sort(key=lambda item: item[0])
+    run.plans.sort()
+    return run
+
+
+def _add(run: Run, topic: str, t: float, msg, topics: dict[str, str]) -> None:
+    if topic in topics:
+        p = msg.pose.position
+        run.poses.setdefault(topics[topic], []).append(
+            (t, np.array([p.x, p.y, _yaw(msg.pose.orientation)])))
+    elif topic == "/ur5/joint_states" and "fingers" in msg.name:
+        run.fingers.append((t, float(msg.position[list(msg.name).index("fingers")])))
+    elif topic == "/tamp/cmd_vel":
+        v = msg.twist
+        run.commands.append((t, np.array([v.linear.x, v.linear.y, v.angular.z])))
+    elif topic == "/tamp/plan":
+        run.plans.append(t)
+    elif topic == "/tamp/status" and run.end is None:
+        if any(s.name == "tamp_planner" and s.message in ("success", "failed")
+               for s in msg.status):
+            run.end = t
+
+
+def _rest_pose(series: list[tuple[float, np.ndarray]], t: float) -> tuple[np.ndarray, np.ndarray]:
+    """The mean pose over REST_AVERAGE_S before t, and its samples' variance (x, y)."""
+    window = [v for s, v in series if t - REST_AVERAGE_S <= s <= t]
+    if not window:
+        window = [v for s, v in series if s <= t][-1:] or [series[0][1]]
+    arr = np.array(window)
+    var = arr[:, :2].var(axis=0, ddof=1) / len(arr) if len(arr) > 1 else np.zeros(2)
+    return arr.mean(axis=0), var
+
+
+def _controls(run: Run, t0: float, t1: float, h: float) -> np.ndarray:
+    """(T, NU) velocity commands on a physics grid of h (s) from t0 to t1 that move the
+    gripper as the recorded tool pose and fingers moved (finite differences of their
+    interpolated series): what the arm really did, with its latency, its controller's lag
+    and an execution side that fell behind real time."""
+    grid = t0 + h * np.arange(max(1, round((t1 - t0) / h)) + 1)
+    tool = run.poses["tool"]
+    times = np.array([t for t, _ in tool])
+    values = np.array([v for _, v in tool])
+    values[:, 2] = np.unwrap(values[:, 2])
+    path = np.stack([np.interp(grid, times, values[:, i]) for i in range(3)], axis=1)
+    ctrl = np.zeros((len(grid) - 1, NU))
+    ctrl[:, :3] = np.diff(path, axis=0) / h
+    if run.fingers:
+        ft = np.array([t for t, _ in run.fingers])
+        ctrl[:, 3] = np.diff(np.interp(grid, ft, [v for _, v in run.fingers])) / h
+    return ctrl
+
+
+def check_scene(run: Run, scene: Scene, tolerance_m: float = 0.03) -> None:
+    """Raise CalibrationError unless the recording shows the scene's bodies starting near
+    the scene's start poses."""
+    for obj in scene.objects:
+        series = run.poses.get(obj.name)
+        if not series:
+            raise CalibrationError(f"{run.path}: no poses of {obj.name!r}: a recording of "
+                                   f"another scene than {scene.name}?")
+        start = series[0][1][:2]
+        if np.hypot(*(start - np.array(obj.pose[:2]))) > tolerance_m:
+            raise CalibrationError(
+                f"{run.path}: {obj.name} starts at ({start[0]:.3f}, {start[1]:.3f}), not at "
+                f"its pose in scene {scene.name} ({obj.pose[0]:.3f}, {obj.pose[1]:.3f})")
+
+
+def actions_of(run: Run, scene: Scene, cfg: PlannerConfig, pool: Rollouts,
+               rng: np.random.Generator) -> list[Action]:
+    """Every executed action of a run with its residual and the model's scatter."""
+    world, h = pool.world, cfg.physics.timestep
+    ends = [*run.plans[1:], run.end if run.end is not None else math.inf][: len(run.plans)]
+    out = []
+    for t0, t1 in zip(run.plans, ends, strict=True):
+        moving = [v for t, v in run.commands if t0 <= t < t1 and np.any(v != 0.0)]
+        if not moving or not math.isfinite(t1):
+            continue
+        before = [_rest_pose(run.poses[o.name], t0)[0] for o in scene.objects]
+        tool, _ = _rest_pose(run.poses["tool"], t0)
+        finger = next((v for t, v in reversed(run.fingers) if t <= t0), scene.gripper.opening)
+        x0 = world.with_poses(world.get_state(), np.array(before), [*tool, finger])
+        ctrl = _controls(run, t0, t1, h)
+        predicted = pool.run(x0, ctrl[None])[0, -1]
+        target = world.target_index
+        after, var = _rest_pose(run.poses[scene.objects[target].name], t1)
+        _, var0 = _rest_pose(run.poses[scene.objects[target].name], t0)
+        if not (_on_table(world, predicted[None])[0] and _on_table_xy(world, after[None, :2])[0]):
+            continue  # a drop, observed or predicted: the scatter's law is not Eq. 11's there
+        seed = int(rng.integers(2**63))  # common random numbers across the slopes
+        model = np.array([_scatter(world, pool.run(
+            x0, np.broadcast_to(ctrl, (K_ROLLOUTS, *ctrl.shape)), b,
+            np.random.default_rng(seed))[:, -1]) for b in SCATTER_B])
+        if np.isnan(model).any():
+            continue
+        residual = after[:2] - world.object_positions(predicted)[target, :2]
+        speed = float(np.mean([np.linalg.norm(v[:2]) for v in moving]))
+        out.append(Action(residual, model, np.diag(var + var0), speed))
+    return out
+
+
+def model_cov(a: Action, b: np.ndarray) -> np.ndarray:
+    """(len(b), 2, 2) the model's scatter of an action at each slope in b, plus R: the
+    size of S (its trace) interpolated log-log between the simulated slopes (a power law
+    below the first), its shape the mean of the simulated shapes. Piecewise-linear S(b)
+    made kinks in the likelihood and intervals too narrow."""
+    traces = np.trace(a.model, axis1=1, axis2=2)
+    if not np.all(traces > 0):
+        return np.broadcast_to(a.noise + 1e-12 * np.eye(2), (len(b), 2, 2)).copy()
+    shape = (a.model / traces[:, None, None]).mean(axis=0)
+    lk, lt = np.log(SCATTER_B), np.log(traces)
+    lb = np.log(np.maximum(b, 1e-12))
+    slope0 = max((lt[1] - lt[0]) / (lk[1] - lk[0]), 0.5)
+    size = np.exp(np.where(lb < lk[0], lt[0] + slope0 * (lb - lk[0]), np.interp(lb, lk, lt)))
+    size = np.where(b > 0, size, 0.0)
+    return size[:, None, None] * shape[None] + a.noise[None] + 1e-12 * np.eye(2)
+
+
+def _on_table_xy(world: World, xy: np.ndarray) -> np.ndarray:
+    """(n,) whether target positions (n, 2) (m) are on the table top."""
+    return world.scene.table.distance_outside(xy) <= 0.0
+
+
+def _on_table(world: World, states: np.ndarray) -> np.ndarray:
+    """(n,) whether the target of states (n, nstate) is on the table and has not fallen."""
+    pos = world.object_positions(states)[:, world.target_index]
+    rest = world.rest_z[world.target_index]
+    return _on_table_xy(world, pos[:, :2]) & (pos[:, 2] > rest - 0.02)
+
+
+def _scatter(world: World, states: np.ndarray) -> np.ndarray:
+    """(2, 2) covariance (m^2) of the target's x, y over the noisy outcomes that keep it on
+    the table (NaN if fewer than half do): a sample that falls off drifts without end and
+    would swamp the covariance."""
+    kept = states[_on_table(world, states)]
+    if len(kept) < len(states) / 2:
+        return np.full((2, 2), np.nan)
+    return np.cov(world.object_positions(kept)[:, world.target_index, :2].T)
+
+
+def loglik(actions: list[Action], b: np.ndarray) -> np.ndarray:
+    """(len(actions), len(b)) log-likelihood of each action's residual for each slope."""
+    out = np.empty((len(actions), len(b)))
+    for k, a in enumerate(actions):
+        cov = model_cov(a, b)
+        inv = np.linalg.inv(cov)
+        quad = np.einsum("i,bij,j->b", a.residual, inv, a.residual)
+        out[k] = -0.5 * (quad + np.log(np.linalg.det(cov)))
+    return out
+
+
+def fit(actions: list[Action], seed: int = 0) -> tuple[float, tuple[float, float]]:
+    """(b, (low, high)): the maximum-likelihood slope and its 95% interval (the profile
+    interval joined with the bootstrap percentile interval over the actions)."""
+    per_action = loglik(actions, B_GRID)
+    ll = per_action.sum(axis=0)
+    best = int(np.argmax(ll))
+    inside = B_GRID[ll >= ll[best] - CI_DROP]
+    rng = np.random.default_rng(seed)
+    picks = rng.integers(len(actions), size=(BOOTSTRAP, len(actions)))
+    boot = B_GRID[np.argmax(per_action[picks].sum(axis=1), axis=1)]
+    low, high = np.percentile(boot, [2.5, 97.5])
+    return float(B_GRID[best]), (float(min(inside.min(), low)), float(max(inside.max(), high)))
+
+
+def nearest_level(b: float) -> str:
+    """The named uncertainty level closest to b."""
+    return min(UNCERTAINTY_LEVELS, key=lambda name: abs(UNCERTAINTY_LEVELS[name] - b))
+
+
+def by_speed(actions: list[Action], b: float) -> list[dict]:
+    """Per speed bin with actions: the speed range (m/s), the actions, b fitted on them
+    with its interval, and the observed against the predicted RMS scatter (m) at b."""
+    rows = []
+    for low, high in zip(SPEED_BINS[:-1], SPEED_BINS[1:], strict=True):
+        group = [a for a in actions if low <= a.speed < high]
+        if not group:
+            continue
+        b_bin, ci = fit(group)
+        observed = math.sqrt(np.mean([a.residual @ a.residual for a in group]))
+        predicted = math.sqrt(np.mean([np.trace(model_cov(a, np.array([b]))[0])
+                                       for a in group]))
+        rows.append({"speed_m_s": [low, high if math.isfinite(high) else None],
+                     "n_actions": len(group), "b": b_bin, "ci95": list(ci),
+                     "mean_speed_m_s": float(np.mean([a.speed for a in group])),
+                     "observed_rms_m": observed, "predicted_rms_m": predicted})
+    return rows
+
+
+def verdict(b: float, ci: tuple[float, float], bins: list[dict]) -> str:
+    """A plain-words judgement of how well b * ||u|| explains the scatter."""
+    off = [r for r in bins if not r["ci95"][0] <= b <= r["ci95"][1]]
+    head = (f"b = {b:.3g} (95% interval {ci[0]:.3g} to {ci[1]:.3g}), nearest level "
+            f"{nearest_level(b)}.")
+    if len(bins) < 2:
+        return head + " Too few speeds to say whether the scatter grows with ||u||."
+    if not off:
+        return head + (" The model fits: fitted per speed, b agrees at every speed, so "
+                       "the scatter grows with ||u|| as b * ||u|| says.")
+    more = [r for r in off if r["b"] > b]
+    words = "; ".join(f"{r['mean_speed_m_s']:.2f} m/s scatters "
+                      f"{'more' if r in more else 'less'} (b = {r['b']:.3g})" for r in off)
+    return head + (f" The model fits only roughly: {words} than b * ||u|| predicts, so the "
+                   "scatter does not grow with ||u|| as the model says.")
+
+
+def plot(actions: list[Action], b: float, bins: list[dict], path: Path) -> Path:
+    """Observed |r| per action and the binned RMS, against the model's at b, by speed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    speeds = [a.speed for a in actions]
+    ax.scatter(speeds, [1000 * math.sqrt(a.residual @ a.residual) for a in actions], s=10,
+               alpha=0.5, color="grey", label="observed |r|, each action")
+    mid = [r["mean_speed_m_s"] for r in bins]
+    ax.plot(mid, [1000 * r["observed_rms_m"] for r in bins], "o-", label="observed RMS")
+    ax.plot(mid, [1000 * r["predicted_rms_m"] for r in bins], "s--",
+            label=f"model RMS at b = {b:.3g}")
+    ax.set_xlabel("action speed ||u|| (m/s)")
+    ax.set_ylabel("target's scatter (mm)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def calibrate(paths: list[Path], scene_file: Path | None = None, plot_path: Path | None = None,
+              seed: int = 0) -> dict:
+    """The calibration of `paths` (bringup MCAPs of one scene or of scenes beside them as
+    RUN.scene.yaml): b, its interval, the per-speed fit, the verdict, the plot's path."""
+    actions: list[Action] = []
+    rng = np.random.default_rng(seed)
+    for path in paths:
+        scene = _scene_of(path, scene_file)
+        cfg = task_of(scene).config(nthread=None)
+        run = read_run(path, [o.name for o in scene.objects])
+        check_scene(run, scene)
+        pool = Rollouts(World(scene, cfg.physics), cfg.nthread, gripper_noise=False)
+        try:
+            found = actions_of(run, scene, cfg, pool, rng)
+        finally:
+            pool.close()
+        if not found:
+            raise CalibrationError(f"{path}: no executed action (no /tamp/plan followed by "
+                                   "moving /tamp/cmd_vel and a rest)")
+        actions += found
+    b, ci = fit(actions)
+    bins = by_speed(actions, b)
+    out = {"b": b, "ci95": list(ci), "n_actions": len(actions), "level": nearest_level(b),
+           "verdict": verdict(b, ci, bins), "by_speed": bins,
+           "files": [str(p) for p in paths]}
+    if plot_path is not None:
+        out["plot"] = str(plot(actions, b, bins, plot_path))
+    return out
+
+
+def _scene_of(path: Path, scene_file: Path | None) -> Scene:
+    """The scene of a recording: --scene, or RUN.scene.yaml beside it (bringup's)."""
+    if not path.is_file():
+        raise CalibrationError(f"{path}: no such file")
+    with path.open("rb") as f:
+        if f.read(8) != _MAGIC:
+            raise CalibrationError(f"{path}: not an MCAP file")
+    scene_path = scene_file or path.with_suffix(".scene.yaml")
+    try:
+        return load_scene(scene_path)
+    except (SceneError, OSError) as exc:
+        raise CalibrationError(f"{path}: its scene {scene_path}: {exc}") from None
+
+
+def write(result: dict, path: Path) -> None:
+    """The result as JSON: `--uncertainty FILE` of tamp episode, sweep, the node, bringup."""
+    path.write_text(json.dumps(result, indent=1) + "\n")

@@ -1,0 +1,104 @@
+"""`tamp calibrate`: b recovered from recordings of a cell whose true b is known, and bad
+input refused in one line.
+
+The recordings are written here as the recorder writes them (tests/test_snapshots_mcap.py's
+Log, plus /tamp/cmd_vel), from in-process episodes whose execution world has the true b
+while the planner assumes medium: the poses every 40 ms, a plan per decision, the commands
+at 50 Hz while an action runs, the final status.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_snapshots_mcap import T0, TYPES, Log, S, _header
+
+from tamp_planner.cli import main
+from tamp_planner.episode import run_episode
+from tamp_planner.reality import Reality
+from tamp_planner.tasks import make_scene
+from tamp_planner.world import World
+
+SEEDS = (0, 1, 2, 3)  #: tuning seeds
+
+
+def _record(path: Path, seed: int, true_b: float) -> None:
+    scene = make_scene("push-high", seed)
+    steps: list[np.ndarray] = []
+    decisions: list = []
+    result = run_episode(scene, "tampc", 0.075, seed, reality=Reality("true", b=true_b),
+                         on_step=steps.append,
+                         on_action=lambda i, d, s: decisions.append((steps[-1][0], d)))
+    world = World(scene)
+    TYPES["twist"] = "geometry_msgs/msg/TwistStamped"
+    log = Log(path, world)
+    log.schemas["twist"] = log.writer.register_msgdef(
+        TYPES["twist"], __import__("bringup_scripts.mcap_profile", fromlist=["x"])
+        .message_definition(TYPES["twist"]))
+    ns = lambda t: T0 + round(t * S)  # noqa: E731
+    start = world.get_state()
+    for k in range(3):
+        log.state(ns(-0.08 + 0.04 * k), start)
+    starts = [0.0] + [t for t, _ in decisions[:-1]]  # sim time each decision was made
+    for state in steps:
+        log.state(ns(state[0]), state)
+    ends = [t for t, _ in decisions]
+    for t0, t1, (_, decision) in zip(starts, ends, decisions, strict=True):
+        log.plan(ns(t0))
+        for j in range(int((t1 - t0) / 0.02)):  # 50 Hz: the action for dt = 0.5 s, then 0
+            t = ns(t0 + 0.02 * j)
+            vx, vy, wz = (float(v) for v in decision.action[:3]) if j < 25 else (0.0,) * 3
+            log.writer.write_message("/tamp/cmd_vel", log.schemas["twist"], {
+                "header": _header(t), "twist": {"linear": {"x": vx, "y": vy, "z": 0.0},
+                                                "angular": {"x": 0.0, "y": 0.0, "z": wz}}},
+                log_time=t)
+    log.status(ns(steps[-1][0] + 0.01), "success" if result.success else "failed")
+    log.close()
+    path.with_suffix(".scene.yaml").write_text(scene.to_yaml())
+
+
+@pytest.mark.parametrize("true_b", [pytest.param(0.05, marks=pytest.mark.slow), 0.1])
+def test_calibrate_recovers_a_known_b(tmp_path: Path, capsys, true_b: float) -> None:
+    runs = []
+    for seed in SEEDS:
+        runs.append(tmp_path / f"push-high-{seed}.mcap")
+        _record(runs[-1], seed, true_b)
+    out = tmp_path / "cal.json"
+    assert main(["calibrate", *map(str, runs), "--out", str(out), "--json"]) == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert result["n_actions"] >= 8 and result["level"] in ("low", "medium", "high")
+    low, high = result["ci95"]
+    assert low <= true_b <= high, result
+    assert 0.6 * true_b <= result["b"] <= 1.6 * true_b, result
+    assert "b = " in result["verdict"] and Path(result["plot"]).read_bytes()[:4] == b"\x89PNG"
+    # the result goes straight back into the planner
+    from tamp_planner.config import parse_uncertainty
+
+    assert parse_uncertainty(str(out)) == result["b"]
+
+
+def test_bad_recordings_are_one_line_and_exit_2(tmp_path: Path, capsys) -> None:
+    text = tmp_path / "notes.mcap"
+    text.write_text("not a recording\n")
+    empty = tmp_path / "empty.mcap"
+    scene = make_scene("push-high", 1)
+    log = Log(empty, World(scene))
+    log.state(T0, World(scene).get_state())
+    log.close()
+    empty.with_suffix(".scene.yaml").write_text(scene.to_yaml())
+    other = tmp_path / "other.mcap"
+    other.write_bytes(empty.read_bytes())
+    moved = dataclasses.replace(scene.objects[0], pose=(0.05, 0.1, 0.0))  # another scene
+    other.with_suffix(".scene.yaml").write_text(
+        dataclasses.replace(scene, objects=(moved,)).to_yaml())
+    for path, needle in [(text, "not an MCAP file"), (empty, "no executed action"),
+                         (other, "not at its pose in scene"),
+                         (tmp_path / "none.mcap", "no such file")]:
+        capsys.readouterr()
+        assert main(["calibrate", str(path)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and needle in err[0], (path, err)
