@@ -213,6 +213,11 @@ class Supervisor:
         self.node = Node("tamp_bringup", context=self.context, enable_rosout=False)
         self.cmd_pub = self.node.create_publisher(interface.TwistStamped, interface.CMD_VEL,
                                                   interface.COMMAND_QOS)
+        from std_msgs.msg import Float64
+
+        self._float = Float64
+        self.grip_pub = self.node.create_publisher(Float64, interface.GRIPPER_CMD,
+                                                   interface.COMMAND_QOS)
 
         def on_status(msg: Any) -> None:
             values = status_from_msg(msg)
@@ -239,6 +244,7 @@ class Supervisor:
         while time.monotonic() < end:
             stamp = self.node.get_clock().now().to_msg()
             self.cmd_pub.publish(self._ros_io.twist_msg(0.0, 0.0, 0.0, stamp))
+            self.grip_pub.publish(self._float(data=0.0))
             time.sleep(0.02)
 
     def close(self) -> None:
@@ -386,9 +392,10 @@ def _planner_dt(args: argparse.Namespace, scene_file: Path) -> float:
     from tamp_planner.task import task_of
 
     given = dict(item.split("=", 1) for item in args.param)
-    if "dt" in given:
+    try:
         return float(yaml.safe_load(given["dt"]))
-    return task_of(load_scene(scene_file)).config().dt
+    except (KeyError, ValueError, TypeError, yaml.YAMLError):  # none, or the node refused it
+        return task_of(load_scene(scene_file)).config().dt
 
 
 def run_record(args: argparse.Namespace, outcome: str, reason: str | None, watch: Watch,
@@ -412,7 +419,9 @@ def run_record(args: argparse.Namespace, outcome: str, reason: str | None, watch
             n_actions=int(values.get("n_actions", 0)), action_speeds=[], total_time_s=total,
             planning_time_s=planning, execution_time_s=total - planning,
             scene="").to_dict()
-    record.update(robot=args.robot, mcap=str(mcap.resolve()), wall_time_s=round(wall_s, 2))
+    # the planner is never told the reality; the record of a simulated cell says which
+    record.update(robot=args.robot, mcap=str(mcap.resolve()), wall_time_s=round(wall_s, 2),
+                  reality=args.reality if args.robot == "sim" else "real cell")
     if outcome == "aborted":
         record.update(success=False, failure=reason)
     return record

@@ -164,6 +164,8 @@ def _controls(run: Run, t0: float, t1: float, h: float) -> np.ndarray:
 def check_scene(run: Run, scene: Scene, tolerance_m: float = 0.03) -> None:
     """Raise CalibrationError unless the recording shows the scene's bodies starting near
     the scene's start poses."""
+    if not run.poses.get("tool"):
+        raise CalibrationError(f"{run.path}: no /ur5/tool_pose: not a recording of the stack")
     for obj in scene.objects:
         series = run.poses.get(obj.name)
         if not series:

@@ -243,6 +243,9 @@ def _calibrate(args: argparse.Namespace) -> int:
     if out.suffix != ".json":
         print(f"tamp: error: --out {out}: must name a .json file", file=sys.stderr)
         return 2
+    if not out.parent.is_dir():
+        print(f"tamp: error: --out {out}: no folder {out.parent}", file=sys.stderr)
+        return 2
     try:
         result = calibrate.calibrate([Path(p) for p in args.mcap],
                                      Path(args.scene) if args.scene else None,

@@ -50,7 +50,7 @@ def parse_uncertainty(level: str | float) -> float:
         try:
             b = float(level)
         except (TypeError, ValueError):
-            if isinstance(level, str) and level.endswith((".json", ".yaml", ".yml")):
+            if isinstance(level, str) and level.endswith(".json"):
                 return calibrated_b(level)
             names = ", ".join(UNCERTAINTY_LEVELS)
             raise ValueError(

@@ -91,8 +91,8 @@ class Execution(Protocol):
         """Run one action (NU,) for dt, then let things settle; returns the time (s)."""
 
     def final_step(self, action: np.ndarray, seconds: float) -> float:
-        """Hold action (NU,) for `seconds` with the arm still (the grasp), then settle;
-        returns the time (s)."""
+        """Hold action (NU,) for `seconds` with the arm still (the grasp; over ROS then
+        wait for rest, at most MAX_SETTLE_S); returns the time (s)."""
 
 
 class Interrupted(Exception):
@@ -194,7 +194,10 @@ def _step(task: Task, world: World, cfg: PlannerConfig, execution: Execution,
     if final is not None:
         progress.execution_s += execution.final_step(*final)
         obs = execution.observe()
-    return final_verdict(world, obs), obs
+    verdict = final_verdict(world, obs)
+    if verdict != "dropped" and progress.total_s >= time_limit_s:
+        return "timeout", obs  # the grasp too must end within the limit
+    return verdict, obs
 
 
 def run_loop(world: World, policy: Planner, execution: Execution, cfg: PlannerConfig,

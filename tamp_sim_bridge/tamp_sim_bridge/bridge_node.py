@@ -71,7 +71,9 @@ class SimBridge(Node):
                                   p.physics_config, p.reality)
         cell = self.sim.cell
         self.limits = Limits(p.max_linear_speed, p.max_yaw_rate, p.max_finger_speed)
-        self.latch = CommandLatch(p.watchdog_s, latency_s=cell.command_latency_s)
+        # the latch runs on wall time; the cell's latency is in sim time
+        self.latch = CommandLatch(p.watchdog_s,
+                                  latency_s=cell.command_latency_s / p.real_time_factor)
         self._noise = ((p.pose_noise_std, p.pose_noise_std) if p.pose_noise_std
                        else (cell.mocap_noise_m, cell.mocap_noise_rad))
         self.pacer = Pacer(p.real_time_factor, self.sim.h)

@@ -71,8 +71,10 @@ class TopicExecution:
         start = self._now()
         self._say("grasping")
         self._command(np.asarray(action, dtype=float))
-        self._sleep(seconds)
-        self._command(np.zeros(NU))
+        try:
+            self._sleep(seconds)
+        finally:  # also when the node stops mid-grasp
+            self._command(np.zeros(NU))
         self._wait_ready(MAX_SETTLE_S)
         return self._now() - start
 

@@ -106,6 +106,7 @@ class PlannerNode(Node):
         self._stop = stop
         self._fault: str | None = "no motion capture yet"
         self.result: EpisodeResult | None = None
+        self.error: str | None = None  #: what stopped the episode loop, if it failed
 
         self.cmd_pub = self.create_publisher(TwistStamped, interface.CMD_VEL,
                                              interface.COMMAND_QOS)
@@ -206,6 +207,13 @@ class PlannerNode(Node):
                               p.time_limit_s, on_decision=self._on_decision)
         except Interrupted:
             return
+        except Exception as exc:  # noqa: BLE001 - reported: a failed status, exit 1
+            self.error = f"planner error: {type(exc).__name__}: {exc}"
+            self.get_logger().fatal(self.error)
+            self._set_command(np.zeros(NU))
+            self._set_status(state="failed", reason=self.error)
+            self._stop.set()
+            return
         self.result = result
         self._set_command(np.zeros(NU))
         state = "success" if result.success else "failed"
@@ -248,12 +256,13 @@ class PlannerNode(Node):
         self._loop.join(timeout=30.0)
         stamp = self.get_clock().now().to_msg()
         self.cmd_pub.publish(interface.twist_msg(0.0, 0.0, 0.0, stamp))
+        self.grip_pub.publish(Float64(data=0.0))
         self.planner.close()
 
     def exit_code(self) -> int:
-        """0: the node has no fault of its own to report (the episode's outcome is in the
-        status)."""
-        return 0
+        """1 if the episode loop failed with an error, else 0 (the episode's outcome is in
+        the status)."""
+        return 1 if self.error else 0
 
 
 def main(args: list[str] | None = None) -> int:
