@@ -202,6 +202,7 @@ class Supervisor:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
         from rclpy.signals import SignalHandlerOptions
+        from std_msgs.msg import Float64
 
         from tamp_planner.ros import interface
         from tamp_planner.ros.markers import status_from_msg
@@ -213,8 +214,6 @@ class Supervisor:
         self.node = Node("tamp_bringup", context=self.context, enable_rosout=False)
         self.cmd_pub = self.node.create_publisher(interface.TwistStamped, interface.CMD_VEL,
                                                   interface.COMMAND_QOS)
-        from std_msgs.msg import Float64
-
         self._float = Float64
         self.grip_pub = self.node.create_publisher(Float64, interface.GRIPPER_CMD,
                                                    interface.COMMAND_QOS)

@@ -42,7 +42,7 @@ from .config import UNCERTAINTY_LEVELS, PlannerConfig
 from .rollout import Rollouts
 from .scene import Scene, SceneError, load_scene
 from .task import task_of
-from .world import NU, World
+from .world import NU, World, quat_yaw
 
 #: slopes at which the model's scatter is simulated (b beyond the last: extrapolated)
 SCATTER_B = (0.025, 0.05, 0.1, 0.2, 0.4)
@@ -85,21 +85,14 @@ class Action:
     speed: float
 
 
-def _yaw(q) -> float:
-    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
-
-
 def read_run(path: Path, bodies: list[str]) -> Run:
     """The poses of `bodies` and of the tool, the fingers, the commands, the decisions and
-    the end of a recording. Raises CalibrationError for a file that is not MCAP."""
+    the end of a recording (an MCAP file: `_scene_of` checks), up to where it ends."""
     from mcap.exceptions import McapError
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
     with path.open("rb") as f:
-        if f.read(8) != _MAGIC:
-            raise CalibrationError(f"{path}: not an MCAP file")
-        f.seek(0)
         run = Run(path)
         topics = {f"/optitrack/{b}/pose": b for b in bodies} | {"/ur5/tool_pose": "tool"}
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
@@ -116,9 +109,9 @@ def read_run(path: Path, bodies: list[str]) -> Run:
 
 def _add(run: Run, topic: str, t: float, msg, topics: dict[str, str]) -> None:
     if topic in topics:
-        p = msg.pose.position
+        p, q = msg.pose.position, msg.pose.orientation
         run.poses.setdefault(topics[topic], []).append(
-            (t, np.array([p.x, p.y, _yaw(msg.pose.orientation)])))
+            (t, np.array([p.x, p.y, float(quat_yaw(np.array([q.w, q.x, q.y, q.z])))])))
     elif topic == "/ur5/joint_states" and "fingers" in msg.name:
         run.fingers.append((t, float(msg.position[list(msg.name).index("fingers")])))
     elif topic == "/tamp/cmd_vel":

@@ -62,15 +62,6 @@ def _reality(text: str):
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
-def _realities(text: str) -> list[str]:
-    names = [n.strip() for n in text.split(",") if n.strip()]
-    for name in names:
-        _reality(name)
-    if not names:
-        raise argparse.ArgumentTypeError("no reality given")
-    return names
-
-
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="tamp", description="Task-adaptive pushing: planning core commands.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -175,13 +166,20 @@ def _names(known) -> Callable[[str], list[str]]:
     return parse
 
 
-def _levels(text: str) -> list[str]:
-    levels = [n.strip() for n in text.split(",") if n.strip()]
-    for level in levels:
-        _uncertainty(level)
-    if not levels:
-        raise argparse.ArgumentTypeError("no uncertainty level given")
-    return levels
+def _checked_list(check: Callable[[str], object], what: str) -> Callable[[str], list[str]]:
+    """An argparse type: comma-separated names, each passing check, at least one."""
+    def parse(text: str) -> list[str]:
+        names = [n.strip() for n in text.split(",") if n.strip()]
+        for name in names:
+            check(name)
+        if not names:
+            raise argparse.ArgumentTypeError(f"no {what} given")
+        return names
+    return parse
+
+
+_levels = _checked_list(_uncertainty, "uncertainty level")
+_realities = _checked_list(_reality, "reality")
 
 
 def _sweep_flags(args: argparse.Namespace) -> str | None:

@@ -294,14 +294,8 @@ class Executor:
     def execute(self, action: np.ndarray) -> float:
         """Apply one action; returns the simulated execution time (s) it took."""
         cfg, lag = self.cfg, self._lag()
-        if self.on_step is None:
-            _, settled = self.rollouts.sequences(self.state, action[None, None],
-                                                 np.ones(1, int), cfg.steps_per_action,
-                                                 cfg.settle_steps, self.b, self.rng)
-            self.state = settled[0]
-        else:  # the same rollout, every state kept (tests/test_video.py checks it)
-            self._run(per_step(action[None, None], cfg.steps_per_action, cfg.settle_steps)[0],
-                      self.b)
+        self._run(per_step(action[None, None], cfg.steps_per_action, cfg.settle_steps)[0],
+                  self.b)
         return self._settle(cfg.dt + cfg.t_rest) + lag + self.cell.mocap_latency_s
 
     def _lag(self) -> float:

@@ -45,9 +45,8 @@ class BridgeParams:
     max_finger_speed: float = param(PlannerConfig.max_finger_speed, rp.positive, "m/s")
     workspace_margin: float = param(0.1, rp.nonneg, "gripper kept within the table + this")
     physics: dict = rp.settings("physics.")  #: physics.* settings, as given to the planner
-    scene: Scene = field(default=None, metadata={"loaded": True})  # type: ignore[assignment]
-    physics_config: PhysicsConfig = field(default=None,  # type: ignore[assignment]
-                                          metadata={"loaded": True})
+    scene: Scene = field(default=None)  # type: ignore[assignment]  # loaded, not a parameter
+    physics_config: PhysicsConfig = field(default=None)  # type: ignore[assignment]
 
     @property
     def sim_time(self) -> bool:
