@@ -11,7 +11,7 @@ export AMENT_PREFIX_PATH := $(abspath $(VENV))
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export MUJOCO_GL ?= egl
 
-.PHONY: demo test test-slow lint env clean
+.PHONY: demo test test-slow load lint env clean
 
 env: $(STAMP)
 
@@ -45,6 +45,11 @@ test: $(STAMP) lint
 
 test-slow: $(STAMP)
 	$(VENV)/bin/pytest -m slow
+
+# the ROS and driver tests 5 times beside a CPU hog on every core: results/load/summary.md
+load: $(STAMP)
+	@command -v stress-ng >/dev/null || { apt-get update -qq && apt-get install -y -qq stress-ng; }
+	$(PY) tests/under_load.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache

@@ -127,7 +127,7 @@ def test_a_node_that_dies_stops_the_run_and_is_named(tmp_path: Path) -> None:
 
 
 def test_planner_killed_mid_action_the_bridge_stops_the_gripper(tmp_path: Path, procs: Starter,
-                                                              probe_on) -> None:
+                                                              probe_on, record_property) -> None:
     scene = _scene_file(tmp_path, "push-low", 3)
     probe = probe_on(62)
     probe.listen(JointState, interface.JOINT_STATES)
@@ -145,6 +145,7 @@ def test_planner_killed_mid_action_the_bridge_stops_the_gripper(tmp_path: Path, 
           "the gripper to stop", timeout_s=5)
     t_stop = next(t for t, m in probe.messages(interface.JOINT_STATES, t_kill) if speed(m) < 1e-3)
     print(f"planner SIGKILL -> gripper stopped in {1000 * (t_stop - t_kill):.0f} ms")
+    record_property("planner_kill_stop_s", round(t_stop - t_kill, 4))
     assert t_stop - t_kill < 0.2
 
 

@@ -49,6 +49,7 @@ from tamp_planner.ros.interface import (
     pose_msg_to_planar,
     twist_msg,
 )
+from tamp_planner.ros.priority import raise_priority
 from tamp_planner.scene import Scene
 from tamp_planner.tasks import make_scene
 from tamp_ur5_driver.calibration import CalibrationError, load_calibration, parse_calibration
@@ -170,6 +171,15 @@ def wait_until(predicate, what: str, timeout_s: float = START_TIMEOUT_S) -> None
     while not predicate():
         assert time.monotonic() < deadline, f"timed out waiting for {what}"
         time.sleep(0.01)
+
+
+def granted_niceness() -> int:
+    """The niceness a fresh thread of this machine gets from raise_priority."""
+    got: list[int] = []
+    thread = threading.Thread(target=lambda: got.append(raise_priority()))
+    thread.start()
+    thread.join()
+    return got[0]
 
 
 def start(procs: Starter, probe_on, files, domain: int, **override):
@@ -362,6 +372,10 @@ def test_over_limit_command_is_clamped_and_counted(procs, probe_on, files, cell)
     _, _, _, values = diagnostics(probe, "arm")[-1]
     print(f"diagnostics: {values}")
     assert int(values["accel_limited"]) > 0
+    # the loops that stop the robot run at the niceness this machine grants (-10 with
+    # CAP_SYS_NICE), as does the gripper's
+    assert int(values["nice"]) == granted_niceness()
+    assert int(diagnostics(probe, "gripper")[-1][3]["nice"]) == granted_niceness()
     assert exit_counts(stop_driver(driver))["clamped"] >= 1
 
 
@@ -434,7 +448,8 @@ def alive(pid: str) -> bool:
 
 
 def test_driver_killed_mid_motion_the_rtde_watchdog_stops_the_robot(procs, probe_on, files,
-                                                                     cell) -> None:
+                                                                     cell,
+                                                                     record_property) -> None:
     ur, _, _ = cell
     probe, driver = start(procs, probe_on, files, 29)
     streamer = Streamer(probe, (0.05, 0.0, 0.0))
@@ -457,6 +472,7 @@ def test_driver_killed_mid_motion_the_rtde_watchdog_stops_the_robot(procs, probe
               f"command {1000 * (last - t_kill):+.0f} ms, no input for "
               f"{1000 * fired.data[0]:.0f} ms")
     print(timing)
+    record_property("rtde_watchdog_stop_s", round(fired.t - t_kill, 4))
     assert fired.t - t_kill < 1.0 / CALIBRATION["robot"]["watchdog_hz"] + 0.1, timing
     wait_until(lambda: not alive(workers[0]), "the worker to die with the driver", 5.0)
 
@@ -523,7 +539,8 @@ def test_protective_stop_is_reported_and_ends_the_run(procs, probe_on, files, ce
 
 
 def test_gripper_command_drives_the_robotiq_and_fingers_are_published(procs, probe_on, files,
-                                                                     cell) -> None:
+                                                                     cell,
+                                                                     record_property) -> None:
     _, grip, _ = cell
     probe, driver = start(procs, probe_on, files, 26)
     pub = probe.node.create_publisher(Float64, GRIPPER_CMD, COMMAND_QOS)
@@ -541,9 +558,18 @@ def test_gripper_command_drives_the_robotiq_and_fingers_are_published(procs, pro
     moves = [v for t, v in grip.sets if t0 <= t < t1 and "PRE" in v]
     assert moves and moves[0]["PRE"] == 255 and moves[0]["GTO"] == 1, grip.sets
     assert moves[0]["SPE"] == round(255 * (0.05 - 0.01) / (0.075 - 0.01))
-    time.sleep(0.3)  # silence: hold where it is
+    # silence: hold where it is, short of closed (fully closed 0.45 s after t1)
+    while not [v for t, v in grip.sets if t >= t1 and "PRE" in v]:
+        assert time.monotonic() < t1 + 0.45, (f"no hold after silence: {grip.sets}\n"
+                                              f"{driver.log_path.read_text()}")
+        time.sleep(0.01)
+    t_hold, hold = next((t, v) for t, v in grip.sets if t >= t1 and "PRE" in v)
+    record_property("gripper_hold_latency_s", round(t_hold - t1, 4))
+    print(f"last gripper command -> hold at the gripper: {1000 * (t_hold - t1):.0f} ms")
+    assert 0 < hold["PRE"] < 255, grip.sets
+    time.sleep(0.2)  # and it stays held: no further motion request
     held = [v for t, v in grip.sets if t >= t1 and "PRE" in v]
-    assert held and 0 < held[-1]["PRE"] < 255, grip.sets
+    assert held[-1]["PRE"] == hold["PRE"], grip.sets
     opening1 = probe.messages(JOINT_STATES)[-1][1].position[3]
     print(f"fingers {opening0:.4f} m -> {opening1:.4f} m, held at POS {held[-1]['PRE']}")
     assert math.isclose(opening0, 0.0425, abs_tol=1e-4) and opening1 < opening0 - 0.01

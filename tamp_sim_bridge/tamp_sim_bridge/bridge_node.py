@@ -40,6 +40,7 @@ from tamp_planner.ros.interface import (
     joint_state_msg,
     planar_pose_msg,
 )
+from tamp_planner.ros.priority import raise_priority
 from tamp_planner.ros.runner import given_params, run_node
 
 from .params import BridgeParams, parse_params
@@ -140,7 +141,10 @@ class SimBridge(Node):
 
     # --- physics (its own thread) ----------------------------------------------------------
     def _physics(self) -> None:
-        """Step in real time x real_time_factor until stopped; publish on the tick grid."""
+        """Step in real time x real_time_factor until stopped; publish on the tick grid. At
+        raised priority where the system allows: it stands in for the robot, whose stop
+        must not wait for a busy machine."""
+        raise_priority()
         try:
             self.pacer.start(self.sim.time)
             while not self._stop.is_set():

@@ -25,10 +25,21 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
 
+from tamp_planner.ros.priority import raise_priority
+
 from .calibration import Calibration
 from .kinematics import ToolState, hold_error, speedl_vector, tool_state
 from .limits import Shaper
-from .runtime import ERROR, OK, WARN, Backoff, CaptureClock, Health, Latch, Rate
+from .runtime import (
+    ERROR,
+    OK,
+    WARN,
+    Backoff,
+    CaptureClock,
+    Health,
+    Latch,
+    Rate,
+)
 
 SILENCE_S = 0.1  #: no command for this long: stop (DESIGN.md, "Interfaces")
 CONNECT_TIMEOUT_S = 15.0  #: ur_rtde's handshake and script upload
@@ -107,7 +118,10 @@ class ArmLoop:
 
     # --- the loop ------------------------------------------------------------------------
     def run(self, stop: threading.Event) -> None:
-        """Connect, cycle, and on a lost connection retry with back-off, until stop."""
+        """Connect, cycle, and on a lost connection retry with back-off, until stop. The
+        thread (and the worker process it starts, which inherits it) runs at raised
+        priority where the system allows: its stop must not wait for a busy machine."""
+        self.health.set(self.health.level, self.health.message, nice=raise_priority())
         backoff = Backoff()
         while not stop.is_set():
             try:

@@ -19,6 +19,8 @@ import threading
 import time
 from collections.abc import Callable
 
+from tamp_planner.ros.priority import raise_priority
+
 from .calibration import GripperCalibration, Limits
 from .limits import clamp_finger
 from .runtime import ERROR, OK, WARN, Backoff, Health, Latch, Rate
@@ -113,7 +115,9 @@ class GripperLoop:
         self._last: tuple[float, float] | None = None  #: (monotonic s, opening m)
 
     def run(self, stop: threading.Event) -> None:
-        """Until stop: connect, activate, serve; on failure report and retry."""
+        """Until stop: connect, activate, serve; on failure report and retry. Runs at
+        raised priority where the system allows (its hold must not wait for a busy machine)."""
+        self.health.set(self.health.level, self.health.message, nice=raise_priority())
         backoff = Backoff()
         while not stop.is_set():
             client = None

@@ -3,6 +3,7 @@ and the UR5 driver.
 
 - `interface`: topic names, QoS and frames in one place, and the message conversions;
 - `params`: the typed parameter scheme (no rclpy);
+- `priority`: raised niceness for the threads that stop the robot (no rclpy);
 - `runner`: one `main` for every node (signals, malformed --ros-args, exit codes) and the
   executor loop;
 - `markers`: /tamp/plan and /tamp/status;

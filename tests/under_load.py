@@ -1,0 +1,140 @@
+"""The load harness: the ROS and driver tests with a CPU hog on every core beside them.
+
+A lab PC runs Motive, a viewer and a browser beside the stack. This runs the default
+suite's ROS and driver test files `--idle` times on the machine as it is, then `--runs`
+times with `stress-ng --cpu N` (N = the core count, normal priority) running beside them,
+and reports every run's failures and the stop latencies the tests record
+(`record_property`: speedStop after silence, the gripper's hold, the RTDE watchdog after a
+driver SIGKILL, the bridge's watchdog, the planner's SIGKILL), idle beside loaded.
+
+Run: .venv/bin/python tests/under_load.py [--runs 5] [--idle 1] [--out results/load]
+Writes OUT/runs.jsonl (one line per run, appended as each ends) and OUT/summary.md.
+Exit 0 when every run passed, 1 when one failed, 2 on bad arguments or no stress-ng.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+FILES = ["tests/test_ur5_driver.py", "tests/test_ros_stack.py", "tests/test_sim_bridge.py",
+         "tests/test_recording.py", "tests/test_record_replay.py"]
+
+
+def junit_results(path: Path) -> tuple[list[str], dict[str, list[float]], int]:
+    """(failed test ids, {figure: [values]}, tests run) from a pytest JUnit XML file."""
+    failed, figures, n = [], {}, 0
+    for case in ET.parse(path).getroot().iter("testcase"):
+        n += 1
+        name = f"{case.get('classname')}::{case.get('name')}"
+        if case.find("failure") is not None or case.find("error") is not None:
+            failed.append(name)
+        for prop in case.iter("property"):
+            try:
+                figures.setdefault(prop.get("name", "?"), []).append(float(prop.get("value")))
+            except (TypeError, ValueError):
+                pass
+    return failed, figures, n
+
+
+def cpu_times() -> tuple[int, int]:
+    """(busy, total) jiffies of all cores since boot (Linux /proc/stat)."""
+    fields = [int(v) for v in Path("/proc/stat").read_text().split("\n")[0].split()[1:]]
+    idle = fields[3] + fields[4]  # idle + iowait
+    return sum(fields) - idle, sum(fields)
+
+
+def one_run(label: str, hogs: int, files: list[str]) -> dict:
+    """One pytest run of `files`, with `hogs` stress-ng CPU workers beside it (0: none)."""
+    xml = Path(tempfile.mkdtemp()) / f"{label}.xml"
+    stress = (subprocess.Popen(["stress-ng", "--cpu", str(hogs), "--quiet"],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+              if hogs else None)
+    (busy0, total0), t0 = cpu_times(), time.monotonic()
+    try:
+        proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-m", "not slow",
+                               "-p", "no:cacheprovider", "-o", "junit_family=xunit1",
+                               f"--junitxml={xml}", *files],
+                              cwd=ROOT, capture_output=True, text=True)
+    finally:
+        if stress is not None:
+            stress.terminate()
+            stress.wait(timeout=10)
+    busy1, total1 = cpu_times()
+    busy = round(100 * (busy1 - busy0) / max(1, total1 - total0))
+    failed, figures, n = junit_results(xml) if xml.exists() else (["(no report)"], {}, 0)
+    if proc.returncode and not failed:
+        failed = [f"pytest exit {proc.returncode}: {proc.stdout[-500:]}"]
+    return {"run": label, "hogs": hogs, "tests": n, "failed": failed,
+            "wall_s": round(time.monotonic() - t0, 1), "cpu_busy_pct": busy, "figures": figures}
+
+
+def summary(runs: list[dict], cores: int) -> str:
+    """A Markdown report: each run, then each figure idle beside loaded (median / max, ms)."""
+    lines = [f"# The ROS and driver tests under load ({cores} cores)", "",
+             "| run | stress-ng --cpu | tests | failed | wall s | CPU busy % |",
+             "|---|---|---|---|---|---|"]
+    for r in runs:
+        lines.append(f"| {r['run']} | {r['hogs']} | {r['tests']} | "
+                     f"{', '.join(r['failed']) or 0} | {r['wall_s']} | {r['cpu_busy_pct']} |")
+    names = sorted({k for r in runs for k in r["figures"]})
+    lines += ["", "| figure (ms) | idle median | idle max | loaded median | loaded max | "
+              "loaded n |", "|---|---|---|---|---|---|"]
+    for name in names:
+        cells = []
+        for loaded in (False, True):
+            vals = [1000 * v for r in runs if bool(r["hogs"]) == loaded
+                    for v in r["figures"].get(name, [])]
+            cells += ([f"{statistics.median(vals):.0f}", f"{max(vals):.0f}"] if vals
+                      else ["-", "-"])
+        n = sum(len(r["figures"].get(name, [])) for r in runs if r["hogs"])
+        lines.append(f"| {name} | {' | '.join(cells)} | {n} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--runs", type=int, default=5, help="loaded runs (default 5)")
+    ap.add_argument("--idle", type=int, default=1, help="idle runs first (default 1)")
+    ap.add_argument("--hogs", type=int, default=os.cpu_count() or 1,
+                    help="stress-ng CPU workers (default: one per core)")
+    ap.add_argument("--out", type=Path, default=ROOT / "results" / "load")
+    ap.add_argument("files", nargs="*", default=FILES, help="test files (default: ROS, driver)")
+    args = ap.parse_args(argv)
+    if args.runs < 0 or args.idle < 0 or args.hogs < 1:
+        ap.error("--runs and --idle must be >= 0 and --hogs >= 1")
+    if args.runs and shutil.which("stress-ng") is None:
+        print("under_load: stress-ng is not installed (make load installs it: "
+              "apt-get install stress-ng)", file=sys.stderr)
+        return 2
+    args.out.mkdir(parents=True, exist_ok=True)
+    plan = [(f"idle-{k}", 0) for k in range(args.idle)]
+    plan += [(f"loaded-{k}", args.hogs) for k in range(args.runs)]
+    runs = []
+    with open(args.out / "runs.jsonl", "a") as log:
+        for k, (label, hogs) in enumerate(plan):
+            run = one_run(label, hogs, args.files)
+            runs.append(run)
+            log.write(json.dumps(run) + "\n")
+            log.flush()
+            print(f"[{k + 1}/{len(plan)}] {label}: {run['tests']} tests, "
+                  f"{len(run['failed'])} failed {run['failed'] or ''}, {run['wall_s']} s, "
+                  f"CPU {run['cpu_busy_pct']}% busy", flush=True)
+    report = summary(runs, os.cpu_count() or 1)
+    (args.out / "summary.md").write_text(report)
+    print(report)
+    return 1 if any(r["failed"] for r in runs) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
