@@ -12,6 +12,13 @@ streams, and the planner acts only once the recorder matches its publishers. Bef
 reports, bringup reads the recording back (`recording_check`). Exit status: 0 success,
 1 task failed, 2 bad arguments, 3 a node (or the recorder) died or the run was
 interrupted, 4 the episode ended but its recording misses part of it (what is said).
+
+A batch (`--episodes N`) keeps the execution node up and runs a fresh recorder and planner
+per episode: seeds seed .. seed+N-1, one MCAP and one summary (and JSON line) each, with
+the memory, threads and open files of the long-lived processes after each episode. The
+sim bridge loads the next scene through its parameters; at the real cell the operator
+resets it and presses Enter. The exit status is the worst episode's; an abort (3) ends
+the batch.
 """
 
 from __future__ import annotations
@@ -34,11 +41,11 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 if __package__:
-    from .record import HEARD, spawn_recorder, stop_recorder
+    from .record import ERROR, HEARD, STOPPING, spawn_recorder, stop_recorder
     from .record import NODE_NAME as RECORDER_NODE
     from .recording_check import check_recording
 else:
-    from record import HEARD, spawn_recorder, stop_recorder
+    from record import ERROR, HEARD, STOPPING, spawn_recorder, stop_recorder
     from record import NODE_NAME as RECORDER_NODE
     from recording_check import check_recording
 
@@ -81,6 +88,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="a planner setting of tamp_planner.config (dt=0.5, physics.timestep="
                         "0.01, ...) for the planner node; physics.* reach the sim bridge too")
+    p.add_argument("--episodes", type=int, default=1, metavar="N",
+                   help="run N episodes, seeds seed..seed+N-1, one MCAP each, in one bringup "
+                        "(the sim bridge resets between them; at the real cell the operator "
+                        "confirms each reset on stdin)")
     p.add_argument("--json", action="store_true",
                    help="print the run's record (EpisodeResult + mcap, robot, wall_time_s) "
                         "as the last line")
@@ -108,6 +119,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         p.error("--robot ur5 needs --robot-ip, --mocap-server and --calibration")
     if not args.real_time_factor > 0 or args.real_time_factor == float("inf"):
         p.error("--real-time-factor must be a finite number > 0")
+    if args.episodes < 1:
+        p.error("--episodes must be >= 1")
     if not 0 < args.timeout < float("inf"):
         p.error("--timeout must be a finite number > 0")
     return args
@@ -191,6 +204,11 @@ class Watch:
     values: dict[str, str] = field(default_factory=dict)
     lock: threading.Lock = field(default_factory=threading.Lock)
 
+    def clear(self) -> None:
+        """Forget the last episode's status."""
+        with self.lock:
+            self.state, self.values = "waiting", {}
+
 
 class Supervisor:
     """A small rclpy node: watches /tamp/status and can stop the gripper itself."""
@@ -246,11 +264,36 @@ class Supervisor:
             self.grip_pub.publish(self._float(data=0.0))
             time.sleep(0.02)
 
+    def reset_bridge(self, scene_file: str, seed: int, timeout_s: float = 15.0) -> str | None:
+        """Set the sim bridge up for the next episode (its scene_file and seed parameters,
+        through its parameter service); None, or why it did not take them."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+
+        client = self.node.create_client(SetParameters, "/tamp_sim_bridge/set_parameters")
+        try:
+            if not client.wait_for_service(timeout_sec=timeout_s):
+                return "the sim bridge's parameter service did not answer"
+            request = SetParameters.Request(parameters=[
+                Parameter("scene_file", value=scene_file).to_parameter_msg(),
+                Parameter("seed", value=seed).to_parameter_msg()])
+            future = client.call_async(request)
+            deadline = time.monotonic() + timeout_s
+            while not future.done():
+                if time.monotonic() > deadline:
+                    return f"the sim bridge did not reset within {timeout_s:.0f} s"
+                time.sleep(0.01)
+            refused = [r.reason for r in future.result().results if not r.successful]
+            return f"the sim bridge refused the reset: {'; '.join(refused)}" if refused else None
+        finally:
+            self.node.destroy_client(client)
+
     def close(self) -> None:
         """Shut the node down."""
         self._executor.shutdown(timeout_sec=1.0)
+        self._rclpy.try_shutdown(context=self.context)  # wakes the spinning thread
+        self._thread.join(timeout=5.0)  # before the interpreter exits (else std::terminate)
         self.node.destroy_node()
-        self._rclpy.try_shutdown(context=self.context)
 
 
 class RecorderWatch:
@@ -260,6 +303,8 @@ class RecorderWatch:
     def __init__(self, proc: subprocess.Popen) -> None:
         self.proc = proc
         self.heard: set[str] = set()
+        self.error: str | None = None  #: why it stopped recording early, as it says
+        self.stopping = False  #: it was told to stop (and records a last 0.3 s)
         self._lock = threading.Lock()
         self._thread = threading.Thread(target=self._read, daemon=True)
         self._thread.start()
@@ -269,6 +314,20 @@ class RecorderWatch:
             if line.startswith(HEARD):
                 with self._lock:
                     self.heard.add(line[len(HEARD):].strip())
+            elif line.startswith(ERROR):
+                self.error = line[len(ERROR):].strip()
+            elif line.strip() == STOPPING:
+                self.stopping = True
+
+    def death(self) -> str | None:
+        """How the recorder ended (or was told to stop, by someone else), or None."""
+        if self.proc.poll() is not None:
+            return exit_words(self.proc.returncode)
+        return "stopped by a signal" if self.stopping else None
+
+    def join(self, timeout_s: float = 2.0) -> None:
+        """Wait for the end of the recorder's stdout (it has exited)."""
+        self._thread.join(timeout=timeout_s)
 
     def wait_heard(self, topics: list[str], timeout_s: float,
                    going: Callable[[], bool]) -> list[str]:
@@ -324,63 +383,195 @@ def _hold_until_recorded(recorder: RecorderWatch, scene_file: Path, going: Calla
               f"{', '.join(missing)}; starting the planner anyway", file=sys.stderr)
 
 
-def supervise(procs: dict[str, subprocess.Popen], sup: Supervisor, timeout_s: float,
+def exit_words(code: int) -> str:
+    """A process's exit status in words: 'exit status N' or 'killed by SIGNAME'."""
+    if code < 0:
+        try:
+            return f"killed by {signal.Signals(-code).name}"
+        except ValueError:
+            return f"killed by signal {-code}"
+    return f"exit status {code}"
+
+
+def death(proc: subprocess.Popen) -> str | None:
+    """How proc ended, in words, or None while it runs."""
+    return None if proc.poll() is None else exit_words(proc.returncode)
+
+
+def supervise(procs: dict[str, Callable[[], str | None]], sup: Supervisor, timeout_s: float,
               interrupted: threading.Event) -> tuple[str, str | None]:
     """Wait for the end of the episode: ('success'|'failed', reason) or ('aborted', why)
-    when a process of procs (the recorder among them) dies, on an interrupt or timeout."""
+    when a process of procs (name -> how it ended, or None while it runs; the recorder
+    among them) dies, on an interrupt or timeout."""
     deadline = time.monotonic() + timeout_s
     while True:
         with sup.watch.lock:
             state, values = sup.watch.state, dict(sup.watch.values)
         if state in ("success", "failed"):
             return state, values.get("reason") or None
-        for name, proc in procs.items():
-            if proc.poll() is not None:
-                return "aborted", f"{name} died (exit status {proc.returncode})"
-        if interrupted.is_set():
+        if interrupted.is_set():  # before the deaths: Ctrl-C reaches the nodes too
             return "aborted", "interrupted"
+        for name, ended in procs.items():
+            how = ended()
+            if how is not None:
+                return "aborted", f"{name} died ({how})"
         if time.monotonic() > deadline:
             return "aborted", f"no result within {timeout_s:.0f} s"
         time.sleep(0.05)
 
 
-def run(args: argparse.Namespace) -> int:
-    """Start, supervise and stop one run; print the summary; return the exit status."""
-    stamp = datetime.now().strftime("%Y%m%d-%H%M%S-%f")
-    mcap = Path(args.record) if args.record else Path("runs") / f"{stamp}.mcap"
+@dataclass
+class Episode:
+    """One episode of a run: its index, seed, recording and scene file."""
+
+    index: int
+    seed: int
+    mcap: Path
+    scene_file: Path
+
+
+def episodes(args: argparse.Namespace, stamp: str) -> list[Episode]:
+    """The run's episodes: seeds seed .. seed+N-1, one MCAP each (--record PATH, or
+    runs/<stamp>.mcap; with N > 1 PATH-<seed>.mcap); scene files are written as needed."""
+    base = Path(args.record) if args.record else Path("runs") / f"{stamp}.mcap"
+    out = []
+    for k in range(args.episodes):
+        seed = args.seed + k
+        mcap = base if args.episodes == 1 else base.with_name(f"{base.stem}-{seed}{base.suffix}")
+        out.append(Episode(k, seed, mcap, _scene_file(argparse.Namespace(
+            **{**vars(args), "seed": seed}), mcap)))
+    return out
+
+
+def proc_stats(pid: int) -> dict[str, float]:
+    """A process's pid, resident memory (MB), thread count and open files, from /proc."""
+    stats: dict[str, float] = {"pid": pid}
     try:
-        scene_file = _scene_file(args, mcap)
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            key, _, value = line.partition(":")
+            if key == "VmRSS":
+                stats["rss_mb"] = round(int(value.split()[0]) / 1024, 1)
+            elif key == "Threads":
+                stats["threads"] = int(value)
+        stats["fds"] = len(os.listdir(f"/proc/{pid}/fd"))
+    except OSError:
+        pass
+    return stats
+
+
+class Stack:
+    """The long-lived part of a run (the execution node, the bringup node) and how it
+    moves from one episode to the next."""
+
+    def __init__(self, args: argparse.Namespace, env: dict[str, str], sup: Supervisor,
+                 interrupted: threading.Event) -> None:
+        self.args, self.env, self.sup, self.interrupted = args, env, sup, interrupted
+        self.name, self.proc = "", None  # type: ignore[var-annotated]
+
+    def start_or_reset(self, ep: Episode, commands: dict[str, list[str]]) -> str | None:
+        """Start the execution node for the first episode, or set the next one up: the sim
+        bridge loads the new scene and seed; at the real cell the operator confirms the
+        reset. None, or why the batch cannot go on."""
+        if self.proc is None:
+            self.name, command = next(iter(commands.items()))
+            self.proc = subprocess.Popen(command, env=self.env)
+            return None
+        if self.args.robot == "sim":
+            return self.sup.reset_bridge(str(ep.scene_file), ep.seed)
+        print(f"episode {ep.index + 1}/{self.args.episodes} (seed {ep.seed}): reset the "
+              f"cell to {ep.scene_file}, then press Enter (or type q)", flush=True)
+        try:
+            answer = input()
+        except EOFError:
+            return "no operator confirmation of the reset (stdin closed)"
+        return "the operator stopped the batch" if answer.strip().lower() == "q" else None
+
+    def stats(self) -> dict[str, dict[str, float]]:
+        """Memory, threads and files of the execution node and of bringup itself."""
+        return {"execution": proc_stats(self.proc.pid) if self.proc else {},
+                "bringup": proc_stats(os.getpid())}
+
+    def stop(self) -> None:
+        """Stop the execution node."""
+        if self.proc is not None:
+            _stop(self.proc)
+
+
+def run_episode(stack: Stack, ep: Episode, lock: DomainLock) -> tuple[str, str | None,
+                                                                      float]:
+    """One episode: recorder, execution node (started or reset), planner; supervise;
+    stop the planner and the recorder. (outcome, reason, wall s)."""
+    args, sup, interrupted = stack.args, stack.sup, stack.interrupted
+    commands = node_commands(argparse.Namespace(**{**vars(args), "seed": ep.seed}),
+                             ep.scene_file)
+    started = time.monotonic()
+    sup.watch.clear()
+    recorder = RecorderWatch(spawn_recorder(ep.mcap, lock.domain, env=stack.env,
+                                            scene=ep.scene_file, stdout=subprocess.PIPE,
+                                            text=True))
+    planner: subprocess.Popen | None = None
+    try:
+        why = stack.start_or_reset(ep, commands)
+        if why is not None:
+            return "aborted", why, time.monotonic() - started
+        execution = stack.proc
+        _hold_until_recorded(recorder, ep.scene_file,
+                             lambda: execution.poll() is None and not interrupted.is_set())
+        planner = subprocess.Popen(commands["tamp-planner-node"], env=stack.env)
+        outcome, reason = supervise({"recorder": recorder.death, stack.name: lambda: death(
+            execution), "tamp-planner-node": lambda: death(planner)}, sup, args.timeout,
+                                    interrupted)
+    finally:  # the planner first (the source of commands), zeros meanwhile
+        if planner is not None and planner.poll() is None:
+            planner.send_signal(signal.SIGINT)
+        sup.stop_gripper()
+        if planner is not None:
+            _stop(planner)
+        stop_recorder(recorder.proc)
+    if outcome == "aborted" and reason.startswith("recorder died"):
+        recorder.join()
+        if recorder.error:
+            reason = f"{reason}: {recorder.error}"
+    return outcome, reason, time.monotonic() - started
+
+
+def run(args: argparse.Namespace) -> int:
+    """Start, supervise and stop a run of --episodes episodes; print each one's summary;
+    return the exit status (the worst of the episodes'; an abort ends the batch)."""
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S-%f")
+    try:
+        eps = episodes(args, stamp)
         lock = DomainLock(args.domain)
-        commands = node_commands(args, scene_file)
+        node_commands(args, eps[0].scene_file)
     except (OSError, ValueError, RuntimeError) as exc:
         print(f"bringup: error: {exc}", file=sys.stderr)
         return 2
-    env = node_env(lock.domain)
     interrupted = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: interrupted.set())
-    started = time.monotonic()
-    recorder = RecorderWatch(spawn_recorder(mcap, lock.domain, env=env, scene=scene_file,
-                                            stdout=subprocess.PIPE, text=True))
-    procs: dict[str, subprocess.Popen] = {}
     sup = Supervisor(lock.domain)
+    stack = Stack(args, node_env(lock.domain), sup, interrupted)
+    codes = []
     try:
-        execution, planner = commands.items()
-        first = procs[execution[0]] = subprocess.Popen(execution[1], env=env)
-        _hold_until_recorded(recorder, scene_file,
-                             lambda: first.poll() is None and not interrupted.is_set())
-        procs[planner[0]] = subprocess.Popen(planner[1], env=env)
-        outcome, reason = supervise({"recorder": recorder.proc, **procs}, sup, args.timeout,
-                                    interrupted)
+        for ep in eps:
+            outcome, reason, wall = run_episode(stack, ep, lock)
+            stats = stack.stats() if args.episodes > 1 else None
+            if ep is eps[-1] or outcome == "aborted":  # its last log lines before ours
+                stack.stop()
+            codes.append(report(argparse.Namespace(**{**vars(args), "seed": ep.seed}),
+                                outcome, reason, sup.watch, ep.mcap, wall,
+                                _planner_dt(args, ep.scene_file), stats))
+            if outcome == "aborted":
+                break
     finally:
         sup.stop_gripper()
-        for name in reversed(list(procs)):
-            _stop(procs[name])
+        stack.stop()
         sup.close()
-        stop_recorder(recorder.proc)
         lock.release()
-    return report(args, outcome, reason, sup.watch, mcap, time.monotonic() - started,
-                  _planner_dt(args, scene_file))
+    if len(eps) > 1:
+        print(f"bringup: {len(codes)} of {len(eps)} episodes run, "
+              f"{sum(c == 0 for c in codes)} succeeded with a complete recording")
+    return max(codes, key=lambda c: (c == 3, c == 4, c == 1, c))
 
 
 def _planner_dt(args: argparse.Namespace, scene_file: Path) -> float:
@@ -427,7 +618,8 @@ def run_record(args: argparse.Namespace, outcome: str, reason: str | None, watch
 
 
 def report(args: argparse.Namespace, outcome: str, reason: str | None, watch: Watch,
-           mcap: Path, wall_s: float, dt: float) -> int:
+           mcap: Path, wall_s: float, dt: float,
+           stats: dict[str, dict[str, float]] | None = None) -> int:
     """Check the recording of a finished episode (`check_recording`), print the run's
     summary (and its record as the JSON last line, with `recording`: [] or its problems);
     return the exit status (4: the episode ended but its recording misses part of it)."""
@@ -435,6 +627,8 @@ def report(args: argparse.Namespace, outcome: str, reason: str | None, watch: Wa
     problems = (check_recording(mcap, record["n_actions"], dt, COMMAND_RATE_HZ)
                 if outcome in ("success", "failed") else [])
     record["recording"] = problems
+    if stats is not None:  # a batch: the long-lived processes after this episode
+        record["processes"] = stats
     for line in problems:
         print(f"bringup: error: the recording misses part of the run: {line}",
               file=sys.stderr)

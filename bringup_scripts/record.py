@@ -27,7 +27,9 @@ File layout: schema encoding ``ros2msg`` (full concatenated definition), message
 publish time = receive time (ns since the Unix epoch). Writes are chunked (uncompressed);
 every ``flush_period_s`` (0.5 s) the open chunk is closed, written and the file is fsync'ed, so
 a SIGKILL loses at most the messages received in the last ``flush_period_s``. SIGINT and
-SIGTERM close the file cleanly (summary and footer).
+SIGTERM close the file cleanly (summary and footer). A write that fails (a full disk)
+ends the recording at once: the chunks written so far decode, the reason goes to stdout
+(``error: ...``) and stderr, and the exit status is 1.
 """
 
 from __future__ import annotations
@@ -53,6 +55,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
+from tamp_planner.ros.priority import raise_priority
+
 if __package__:
     from .mcap_profile import (
         DefinitionNotFoundError,
@@ -71,6 +75,9 @@ else:
     )
 
 HEARD = "heard "  #: stdout prefix of the first message of a topic
+ERROR = "error: "  #: stdout prefix of why the recording stopped early
+RECORDER_NICE = -5  #: its niceness where the system allows (the loops that stop the robot: -10)
+STOPPING = "stopping"  #: stdout line: a stop signal came, the file closes after the drain
 DRAIN_S = 0.3  #: s the recorder keeps serving its subscriptions after a stop signal
 NODE_NAME = "mcap_recorder"
 SUBSCRIPTION_DEPTH = 100
@@ -147,6 +154,7 @@ class Recorder:
         self._schema_ids: dict[str, int] = {}
         self._skipped: set[str] = set()
         self._closed = False
+        self.error: str | None = None  #: why recording stopped early (a failed write)
         self._on_first = on_first
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self.path, "wb")  # noqa: SIM115 - closed in close()
@@ -284,8 +292,12 @@ class Recorder:
             channel = topic.channel_id
             if channel is None:
                 channel = self._register_channel(topic)
-            self._writer.add_message(channel, log_time=now_ns, data=data,
-                                     publish_time=now_ns, sequence=topic.count)
+            try:
+                self._writer.add_message(channel, log_time=now_ns, data=data,
+                                         publish_time=now_ns, sequence=topic.count)
+            except OSError as exc:
+                self._fail(exc)
+                return
             topic.count += 1
         if first and self._on_first is not None:
             self._on_first(topic.name)
@@ -297,25 +309,43 @@ class Recorder:
         with self._lock:
             if self._closed:
                 return
-            self._writer.flush()
-            os.fsync(self._file.fileno())
+            try:
+                self._writer.flush()
+                self._file.flush()  # Python's buffer too, or a SIGKILL could lose its tail
+                os.fsync(self._file.fileno())
+            except OSError as exc:
+                self._fail(exc)
             self._last_flush = time.monotonic()
+
+    def _fail(self, exc: OSError) -> None:
+        """A write failed (a full disk, most often): stop recording, keep what is on disk
+        (every chunk written before decodes) and say why (lock held)."""
+        self._closed = True
+        self.error = f"cannot write {self.path}: {exc.strerror or exc}"
 
     def close(self) -> dict[str, int]:
         """Stop recording, write summary and footer, close the file; return counts per topic."""
         with self._lock:
-            if self._closed:
+            if self._file.closed:
                 return self.counts
-            self._closed = True
+            failed, self._closed = self._closed, True
         for timer in self._timers:
             self._node.destroy_timer(timer)
         for topic in self._topics.values():
             if topic.subscription is not None:
                 self._node.destroy_subscription(topic.subscription)
-        self._writer.finish()
-        self._file.flush()
-        os.fsync(self._file.fileno())
-        self._file.close()
+        try:
+            if not failed:
+                self._writer.finish()
+                self._file.flush()
+                os.fsync(self._file.fileno())
+        except OSError as exc:
+            self._fail(exc)
+        finally:
+            try:
+                self._file.close()
+            except OSError:  # the unwritten buffer of a full disk
+                pass
         return self.counts
 
 
@@ -357,6 +387,8 @@ def _announce(name: str) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Record until SIGINT or SIGTERM; return the exit code."""
     args = parse_args(argv)
+    # the evidence: above a busy machine (its DDS threads, made by rclpy.init, inherit it)
+    raise_priority(RECORDER_NICE)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
@@ -371,10 +403,11 @@ def main(argv: list[str] | None = None) -> int:
                         known=_known_topics(args.scene), on_first=_announce)
     print(f"recording to {recorder.path.resolve()}", flush=True)
     try:
-        while not stop.is_set():
+        while not stop.is_set() and recorder.error is None:
             executor.spin_once(timeout_sec=0.1)
+        print(STOPPING, flush=True)
         drain_until = time.monotonic() + args.drain
-        while time.monotonic() < drain_until:
+        while time.monotonic() < drain_until and recorder.error is None:
             executor.spin_once(timeout_sec=0.02)
     finally:
         counts = recorder.close()
@@ -382,6 +415,10 @@ def main(argv: list[str] | None = None) -> int:
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+    if recorder.error is not None:  # on stdout too: bringup reads it, and names it
+        print(f"{ERROR}{recorder.error}; the file holds the run up to there", flush=True)
+        print(f"record: error: {recorder.error}", file=sys.stderr)
+        return 1
     return 0
 
 

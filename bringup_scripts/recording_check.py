@@ -24,8 +24,8 @@ import sys
 from pathlib import Path
 
 from mcap.exceptions import McapError
-from mcap.reader import make_reader
-from mcap_ros2.decoder import DecoderFactory
+
+from tamp_planner.recording import Recording
 
 PLAN, STATUS, CMD_VEL = "/tamp/plan", "/tamp/status", "/tamp/cmd_vel"
 FINAL = ("success", "failed")
@@ -48,24 +48,19 @@ def read_run(path: Path) -> tuple[list[str], list[int], list[tuple[int, bool]], 
     states: list[str] = []
     plans: list[int] = []
     commands: list[tuple[int, bool]] = []
-    truncated = False
-    with path.open("rb") as f:
-        reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        try:
-            for _schema, channel, message, decoded in reader.iter_decoded_messages(
-                    topics=[PLAN, STATUS, CMD_VEL], log_time_order=False):
-                if channel.topic == STATUS:
-                    state = _status_state(decoded)
-                    if state is not None:
-                        states.append(state)
-                elif channel.topic == PLAN:
-                    plans.append(message.log_time)
-                else:
-                    t = decoded.twist
-                    moving = any(v != 0.0 for v in (t.linear.x, t.linear.y, t.angular.z))
-                    commands.append((message.log_time, moving))
-        except (McapError, EOFError, ValueError, OSError):
-            truncated = True
+    recording = Recording(path)
+    for topic, log_time, decoded in recording.messages([PLAN, STATUS, CMD_VEL]):
+        if topic == STATUS:
+            state = _status_state(decoded)
+            if state is not None:
+                states.append(state)
+        elif topic == PLAN:
+            plans.append(log_time)
+        else:
+            t = decoded.twist
+            commands.append((log_time, any(v != 0.0 for v in (t.linear.x, t.linear.y,
+                                                              t.angular.z))))
+    truncated = recording.truncated
     plans.sort()
     commands.sort()
     return states, plans, commands, truncated

@@ -1,7 +1,8 @@
 """A recording misses nothing: every topic of a run, from its first message.
 
-Ten short bringup episodes (push-low, mostly one action), two at a time, each checked
-from its MCAP alone; and the check itself catches a recording with a hole in it.
+Ten short bringup episodes (push-low, mostly one action), two at a time (six bringups of
+one episode and a batch of four), each checked from its MCAP alone; and the check itself
+catches a recording with a hole in it.
 """
 
 from __future__ import annotations
@@ -27,20 +28,35 @@ SEEDS = range(10)  #: tuning seeds: nothing here is reported as a result
 DOMAINS = range(73, 83)
 
 
-def _episode(tmp_path: Path, seed: int, domain: int) -> tuple[dict, Path]:
+def _bringup(tmp_path: Path, seed: int, domain: int, episodes: int = 1,
+             extra: tuple[str, ...] = ()) -> list[tuple[dict, Path]]:
+    """One bringup of push-low from seed: [(record, mcap)] for each of its episodes."""
     mcap = tmp_path / f"push-low-{seed}.mcap"
     done = subprocess.run(BRINGUP + ["--task", "push-low", "--seed", str(seed), "--record",
-                                     str(mcap), "--domain", bringup_domain(domain), "--json"],
-                          capture_output=True, text=True, timeout=180, env=ros_env(domain))
+                                     str(mcap), "--domain", bringup_domain(domain), "--json",
+                                     "--episodes", str(episodes), *extra],
+                          capture_output=True, text=True, timeout=180 * episodes,
+                          env=ros_env(domain))
     assert done.returncode == 0, done.stdout + done.stderr
-    return json.loads(done.stdout.strip().splitlines()[-1]), mcap
+    records = [json.loads(line) for line in done.stdout.splitlines() if line.startswith("{")]
+    assert [r["seed"] for r in records] == list(range(seed, seed + episodes)), done.stdout
+    return [(r, Path(r["mcap"])) for r in records]
 
 
 def test_ten_short_episodes_are_recorded_whole(tmp_path: Path) -> None:
+    # six bringups of one episode, two at a time, beside them one batch of four (the sim
+    # bridge stays up and loads each next scene)
+    jobs = [(seed, domain, 1) for seed, domain in zip(SEEDS[:6], DOMAINS, strict=False)]
+    jobs.append((SEEDS[6], DOMAINS[6], 4))
     with ThreadPoolExecutor(2) as pool:
-        runs = list(pool.map(lambda sd: _episode(tmp_path, *sd), zip(SEEDS, DOMAINS, strict=True)))
+        runs = [run for runs in pool.map(lambda job: _bringup(tmp_path, *job), jobs)
+                for run in runs]
+    assert sorted(r["seed"] for r, _ in runs) == list(SEEDS)
+    batch = [r for r, _ in runs if r["seed"] >= SEEDS[6]]
+    assert len({r["processes"]["execution"]["pid"] for r in batch}) == 1  # one bridge
     for record, mcap in runs:
         assert record["recording"] == [], record  # bringup's own check of its recording
+        assert record["scene"] == f"push-low-{record['seed']}", record
         states, plans, commands, truncated = read_run(mcap)
         assert not truncated and states[-1] == "success", (mcap, states[-3:])
         assert len(plans) >= record["n_actions"] >= 1
@@ -78,7 +94,8 @@ def _copy_without(src: Path, dst: Path, topic: str, keep_first: int = 0) -> None
 
 
 def test_the_check_names_what_a_recording_misses(tmp_path: Path) -> None:
-    record, mcap = _episode(tmp_path, 3, 83)
+    # without noise: one short episode (with it, seed 3 once took 72 actions and 100 s)
+    (record, mcap), = _bringup(tmp_path, 3, 83, extra=("--uncertainty", "none"))
     n = record["n_actions"]
     assert check_recording(mcap, n) == []
     cases = {CMD_VEL: f"{CMD_VEL} has", PLAN: f"{PLAN} holds 0", STATUS: f"no {STATUS}"}

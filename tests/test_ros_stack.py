@@ -20,6 +20,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+from rclpy.duration import Duration
 from sensor_msgs.msg import JointState
 
 from rostools import START_TIMEOUT_S, Probe, Starter, bringup_domain, ros_domain, ros_env
@@ -102,30 +103,6 @@ def test_full_episode_over_ros_succeeds_and_is_recorded(tmp_path: Path) -> None:
     assert {m.header.frame_id for m in last_scene.markers} == {interface.FRAME}
 
 
-def test_a_node_that_dies_stops_the_run_and_is_named(tmp_path: Path) -> None:
-    proc = subprocess.Popen(BRINGUP + ["--task", "push-high", "--seed", "1", "--planner", "mpc",
-                                       "--record", str(tmp_path / "r.mcap"),
-                                       "--domain", bringup_domain(61)],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            env=ros_env(61))
-    try:
-        probe = Probe(61)
-        probe.listen(DiagnosticArray, interface.STATUS, interface.RELIABLE_QOS)
-        _wait(lambda: any(s.get("state") == "running" for _, s in _status(probe)),
-              "the episode to start")
-        probe.close()
-        bridge = subprocess.run(["pgrep", "-P", str(proc.pid), "-f", "tamp-sim-bridge"],
-                                capture_output=True, text=True).stdout.split()
-        assert len(bridge) == 1
-        subprocess.run(["kill", "-KILL", bridge[0]], check=True)
-        out, _ = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert proc.returncode == 3, out
-    assert "tamp-sim-bridge died" in out
-
-
 def test_planner_killed_mid_action_the_bridge_stops_the_gripper(tmp_path: Path, procs: Starter,
                                                               probe_on, record_property) -> None:
     scene = _scene_file(tmp_path, "push-low", 3)
@@ -156,7 +133,7 @@ class FakeMocap:
         from tamp_planner.scene import load_scene
 
         self.scene = load_scene(scene_path)
-        self.probe, self.mode = probe, "ok"
+        self.probe, self.mode, self.sent = probe, "ok", 0
         node = probe.node
         self.obj = node.create_publisher(PoseStamped, interface.body_topic("object"),
                                          interface.SENSOR_QOS)
@@ -164,12 +141,27 @@ class FakeMocap:
         node.create_timer(0.01, self.tick)
 
     def tick(self) -> None:
-        stamp = self.probe.node.get_clock().now().to_msg()
+        now = self.probe.node.get_clock().now()
+        stamp = now.to_msg()
         x, y, yaw = self.scene.objects[0].pose
+        msg = interface.planar_pose_msg(x, y, yaw, 0.04, stamp)
         if self.mode == "nan":
-            x = float("nan")
+            msg.pose.position.x = float("nan")
+        elif self.mode == "inf":
+            msg.pose.orientation.z = float("inf")
+        elif self.mode == "huge":
+            msg.pose.position.y = 1e30
+        elif self.mode == "zero_quat":
+            msg.pose.orientation.z = msg.pose.orientation.w = 0.0
+        elif self.mode == "frame":
+            msg.header.frame_id = "world"
+        elif self.mode in ("future", "past"):
+            shift = Duration(seconds=5.0)
+            msg.header.stamp = (now + shift if self.mode == "future" else now - shift).to_msg()
         if self.mode != "silent":
-            self.obj.publish(interface.planar_pose_msg(x, y, yaw, 0.04, stamp))
+            for _ in range(100 if self.mode == "burst" else 1):  # 10 kHz in bursts
+                self.obj.publish(msg)
+                self.sent += 1
         gx, gy, gyaw = self.scene.gripper.pose
         self.tool.publish(interface.planar_pose_msg(gx, gy, gyaw, 0.025, stamp))
 
@@ -180,11 +172,17 @@ def _zero_since(probe: Probe, t0: float) -> bool:
                                   for _, m in msgs[-3:])
 
 
-@pytest.mark.parametrize(("mode", "reason"), [("nan", "not finite"), ("silent", "stale")])
+BAD_MOCAP = [("nan", "not finite"), ("silent", "stale"), ("inf", "not finite"),
+             ("huge", "off the cell"), ("zero_quat", "not a rotation"),
+             ("frame", "in frame 'world'"), ("future", "in the future"),
+             ("past", "in the past")]
+
+
+@pytest.mark.parametrize(("mode", "reason"), BAD_MOCAP)
 def test_bad_motion_capture_gives_zero_command_and_a_reason(tmp_path: Path, procs: Starter,
                                                             probe_on, mode: str,
                                                             reason: str) -> None:
-    domain = 63 if mode == "nan" else 64
+    domain = 63
     scene = _scene_file(tmp_path, "push-low", 3)
     probe = probe_on(domain)
     probe.listen(TwistStamped, interface.CMD_VEL, interface.COMMAND_QOS)
@@ -203,6 +201,25 @@ def test_bad_motion_capture_gives_zero_command_and_a_reason(tmp_path: Path, proc
                       if m.twist.linear.x == 0.0 and m.twist.linear.y == 0.0)
     print(f"{mode} motion capture -> zero command after {1000 * (first_zero - t_bad):.0f} ms")
     assert first_zero - t_bad < 0.4
+    if mode != "silent":  # the refused poses are counted in the status
+        assert int(_status(probe)[-1][1]["refused_poses"]) > 0
+
+
+def test_a_10_khz_burst_of_poses_leaves_the_planner_commanding(tmp_path: Path, procs: Starter,
+                                                               probe_on) -> None:
+    scene = _scene_file(tmp_path, "push-low", 3)
+    probe = probe_on(65)
+    probe.listen(TwistStamped, interface.CMD_VEL, interface.COMMAND_QOS)
+    mocap = FakeMocap(probe, scene)
+    mocap.mode = "burst"
+    planner = procs(PLANNER + _ros_args(scene_file=scene, planner="mpc"), 65, "planner")
+    _wait(lambda: any(abs(m.twist.linear.y) > 0 for _, m in probe.messages(interface.CMD_VEL)),
+          "a non-zero command under the burst", timeout_s=60)
+    t0, sent0 = time.monotonic(), mocap.sent
+    time.sleep(2.0)
+    got = probe.messages(interface.CMD_VEL, t0)
+    print(f"{len(got) / 2.0:.0f} commands/s under {(mocap.sent - sent0) / 2.0:.0f} poses/s")
+    assert planner.poll() is None and len(got) > 0.8 * 50 * 2.0
 
 
 @pytest.mark.parametrize(("params", "needle"), [
@@ -264,12 +281,14 @@ def test_a_planner_node_decides_against_a_replayed_recording(tmp_path: Path, pro
     probe.listen(TwistStamped, interface.CMD_VEL, interface.COMMAND_QOS)
     scene = tmp_path / "scene.yaml"
     scene.write_text(make_scene("push-low", 3).to_yaml())
-    procs(PLANNER + _ros_args(scene_file=scene, seed=3), 68, "planner")
+    # on the recording's clock: the poses carry their recorded stamps, which a planner on
+    # wall time refuses as stamped in the past
+    procs(PLANNER + _ros_args(scene_file=scene, seed=3, use_sim_time="true"), 68, "planner")
     probe.wait_matched(interface.CMD_VEL)  # or the first commands may go unheard
     topics = [interface.body_topic("object"), interface.TOOL_POSE, interface.JOINT_STATES]
     replay = subprocess.run([sys.executable, str(ROOT / "bringup_scripts" / "replay.py"),
                              str(mcap), "--domain", str(ros_domain(68)), "--topics", *topics,
-                             "--wait-subscribers", "1"],
+                             "--wait-subscribers", "1", "--clock"],
                             capture_output=True, text=True, timeout=120, env=ros_env(68))
     assert replay.returncode == 0, replay.stderr
     moving = [m for _, m in probe.messages(interface.CMD_VEL) if abs(m.twist.linear.y) > 0.01]

@@ -9,6 +9,7 @@ machine is small and shared.
 from __future__ import annotations
 
 import math
+import re
 import signal
 import subprocess
 import sys
@@ -24,6 +25,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
+from fuzz_msgs import burst
 from rostools import START_TIMEOUT_S, Probe, Starter, ros_domain, ros_env, wait_matched
 from tamp_planner.config import PlannerConfig
 from tamp_planner.ros.interface import (
@@ -312,3 +314,87 @@ def test_clock_runs_four_times_faster(procs: Starter, probe_on, scene_file: Path
     assert 3.4 < ratio < 4.6
     _, tool = probe.messages(TOOL_POSE)[-1]
     assert abs(sec(tool.header.stamp) - sec(c1.clock)) < 1.0  # stamped with sim time
+
+
+def _set_parameters(probe: Probe, **values: object) -> list[tuple[bool, str]]:
+    """Set the bridge's parameters through its service: [(successful, reason)]."""
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+
+    client = probe.node.create_client(SetParameters, "/tamp_sim_bridge/set_parameters")
+    assert client.wait_for_service(timeout_sec=START_TIMEOUT_S)
+    future = client.call_async(SetParameters.Request(parameters=[
+        Parameter(name, value=value).to_parameter_msg() for name, value in values.items()]))
+    deadline = time.monotonic() + 15.0
+    while not future.done():
+        assert time.monotonic() < deadline, "no answer from the bridge's parameter service"
+        time.sleep(0.01)
+    return [(r.successful, r.reason) for r in future.result().results]
+
+
+def test_reset_loads_the_next_scene_and_refuses_what_it_cannot(procs: Starter, tmp_path: Path,
+                                                               scene_file: Path) -> None:
+    """Between the episodes of a batch the bridge takes a new scene_file and seed at run
+    time: a bad file or another parameter is refused with the reason, and the bridge keeps
+    its scene; a good one (here: clutter, more objects) is in force when the call returns."""
+    probe = Probe(86)
+    probe.listen(JointState, JOINT_STATES)
+    procs(bridge_cmd(scene_file, uncertainty=0.075), 86, "bridge")
+    probe.wait_for(JOINT_STATES)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("task: push-low\nobjects: 3\n")
+    [(ok, reason)] = _set_parameters(probe, scene_file=str(bad))
+    assert not ok and "scene_file" in reason, reason
+    [(ok, reason)] = _set_parameters(probe, uncertainty=0.3)
+    assert not ok and "set at start only" in reason, reason
+    clutter = make_scene("clutter", 1)
+    good = tmp_path / "clutter.yaml"
+    good.write_text(clutter.to_yaml())
+    for obj in clutter.objects:
+        probe.listen(PoseStamped, body_topic(obj.name))
+    t_set = time.monotonic()
+    assert _set_parameters(probe, scene_file=str(good), seed=7) == [(True, "")] * 2
+    for obj in clutter.objects:  # every object of the new scene, where the scene puts it
+        probe.wait_for(body_topic(obj.name), timeout_s=10.0)
+        _, msg = probe.messages(body_topic(obj.name), since=t_set)[0]
+        assert math.dist((msg.pose.position.x, msg.pose.position.y), obj.pose[:2]) < 0.01
+    _, state = probe.messages(JOINT_STATES)[-1]
+    assert np.allclose(state.position[:3], clutter.gripper.pose, atol=1e-3)
+    probe.close()
+
+
+def test_a_burst_of_bad_commands_never_exceeds_the_limits(procs: Starter, probe_on,
+                                                          scene_file: Path) -> None:
+    """Input fuzz: 3 s of NaN, inf, huge, wrong-frame, future- and past-stamped, over-limit
+    and good commands, as fast as they go. No command the bridge applies exceeds the
+    limits (its exit line says the fastest); the simulated gripper's velocity servo, its
+    target flipping direction thousands of times a second, overshoots them by up to 10%
+    (measured: up to 4.8% linear, 7% yaw; a steady command: 2%, as above). The bridge
+    lives on, and counts what it ignored and clamped."""
+    probe = probe_on(87)
+    probe.listen(JointState, JOINT_STATES)
+    bridge = procs(bridge_cmd(scene_file, uncertainty="none"), 87, "bridge")
+    pub = probe.node.create_publisher(TwistStamped, CMD_VEL, COMMAND_QOS)
+    wait_matched(pub)
+    probe.wait_for(JOINT_STATES)
+    t0 = time.monotonic()
+    sent = burst(pub, probe.node.get_clock(), MAX_LINEAR, 3.0)
+    rate = sum(sent.values()) / (time.monotonic() - t0)
+    time.sleep(0.3)
+    states = [m for _, m in probe.messages(JOINT_STATES, since=t0)]
+    fastest = max(math.hypot(m.velocity[0], m.velocity[1]) for m in states)
+    yaw_rate = max(abs(m.velocity[2]) for m in states)
+    assert bridge.poll() is None
+    bridge.send_signal(signal.SIGINT)
+    assert bridge.wait(timeout=10) == 0
+    log = bridge.log_path.read_text()
+    counts = exit_counts(log)
+    print(f"{rate:.0f} commands/s {sent}; fastest {fastest:.4f} m/s, {yaw_rate:.3f} rad/s; "
+          f"bridge: {counts}")
+    applied = re.search(r"fastest applied ([\d.]+) m/s ([\d.]+) rad/s", log)
+    assert applied, log
+    assert float(applied[1]) <= MAX_LINEAR + 1e-9
+    assert float(applied[2]) <= PlannerConfig.max_yaw_rate + 1e-9
+    assert fastest <= 1.1 * MAX_LINEAR and yaw_rate <= 1.1 * PlannerConfig.max_yaw_rate
+    assert counts["ignored"] > 0 and counts["clamped"] > 0
+    assert counts["ignored"] + counts["clamped"] <= sum(sent.values())

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import re
 import signal
 import subprocess
@@ -36,6 +37,8 @@ from geometry_msgs.msg import PoseStamped, TwistStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
+from crash import SIGNALS, child_pid, decode, still_from, wait_phase
+from fuzz_msgs import burst
 from rostools import START_TIMEOUT_S, Probe, Starter, bringup_domain, ros_env, wait_matched
 from tamp_planner.ros.interface import (
     CMD_VEL,
@@ -52,7 +55,12 @@ from tamp_planner.ros.interface import (
 from tamp_planner.ros.priority import raise_priority
 from tamp_planner.scene import Scene
 from tamp_planner.tasks import make_scene
-from tamp_ur5_driver.calibration import CalibrationError, load_calibration, parse_calibration
+from tamp_ur5_driver.calibration import (
+    CalibrationError,
+    RobotCalibration,
+    load_calibration,
+    parse_calibration,
+)
 from tamp_ur5_driver.kinematics import hold_error, speedl_vector, tool_state
 from tamp_ur5_driver.limits import Shaper, clamp_speed, keep_in_workspace, slew
 from tamp_ur5_driver.robotiq import opening, speed_register
@@ -379,6 +387,33 @@ def test_over_limit_command_is_clamped_and_counted(procs, probe_on, files, cell)
     assert exit_counts(stop_driver(driver))["clamped"] >= 1
 
 
+def test_a_burst_of_bad_commands_never_exceeds_the_limits(procs, probe_on, files,
+                                                          cell) -> None:
+    """Input fuzz: 3 s of NaN, inf, huge, wrong-frame, future- and past-stamped, over-limit
+    and good commands on /tamp/cmd_vel, as fast as they go. Every speedL the controller
+    gets is within the limits (and its acceleration limit), the driver lives on, and it
+    counts what it ignored and clamped."""
+    ur, _, _ = cell
+    probe, driver = start(procs, probe_on, files, 31)
+    pub = probe.node.create_publisher(TwistStamped, CMD_VEL, COMMAND_QOS)
+    wait_matched(pub)
+    t0 = time.monotonic()
+    sent = burst(pub, probe.node.get_clock(), MAX_LINEAR, 3.0)
+    rate = sum(sent.values()) / (time.monotonic() - t0)
+    time.sleep(0.3)
+    cmds = [e.data[1] for e in ur.events_of("command", t0) if e.data[0] == SPEEDL]
+    linear = max(math.hypot(*xd[:2]) for xd in cmds)
+    angular = max(abs(xd[5]) for xd in cmds)
+    assert driver.poll() is None
+    counts = exit_counts(stop_driver(driver))
+    print(f"{rate:.0f} commands/s {sent}; fastest speedL {linear:.4f} m/s, {angular:.4f} "
+          f"rad/s; driver: {counts}")
+    assert linear <= MAX_LINEAR + 1e-9 and angular <= MAX_ANGULAR + 1e-9
+    steps = [math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(cmds, cmds[1:], strict=False)]
+    assert max(steps) <= MAX_ACCEL * 0.008 * 1.01  # the acceleration limit, per 8 ms cycle
+    assert counts["ignored"] > 0 and counts["clamped"] > 0
+
+
 class Streamer:
     """Publishes a twist on /tamp/cmd_vel at 50 Hz in a thread until stop()."""
 
@@ -662,12 +697,62 @@ def test_bringup_ur5_runs_the_planner_against_the_fakes(tmp_path, files, cell, p
         assert topics.get(topic, 0) > 0, (topic, topics)
 
 
+WATCHDOG_HZ = RobotCalibration.watchdog_hz  #: the shipped calibration's RTDE watchdog
+
+
+@pytest.mark.parametrize("when,sig", [
+    pytest.param(w, g, marks=() if (w, g) == ("push", "KILL") else pytest.mark.slow,
+                 id=f"{w}-SIG{g}") for w in ("push", "settle") for g in ("KILL", "TERM")])
+def test_bringup_ur5_driver_killed_mid_run(tmp_path, files, cell, physics, when, sig,
+                                           record_property) -> None:
+    """The crash matrix's driver cases (the rest are in test_crash_matrix.py): bringup
+    --robot ur5 against the fakes, the driver killed mid-push or while the objects settle.
+    SIGKILL: the armed RTDE watchdog stops the robot; SIGTERM: the driver stops it
+    itself. Either way bringup exits 3 naming the driver, and the MCAP decodes."""
+    ur, _, _ = cell
+    mcap = tmp_path / "run.mcap"
+    shipped = {**CALIBRATION, "robot": {"watchdog_hz": WATCHDOG_HZ}}  # the shipped 10 Hz
+    files["calibration"].write_text(yaml.safe_dump(shipped))
+    proc = subprocess.Popen(BRINGUP + [
+        "--robot", "ur5", "--robot-ip", HOST, "--mocap-server", HOST,
+        "--calibration", str(files["calibration"]), "--scene", str(files["scene"]),
+        "--task", "push-low", "--planner", "tampc", "--domain", bringup_domain(30),
+        "--record", str(mcap), "--timeout", "50"], env=ros_env(30),
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    samples: list[tuple[float, float]] = []
+
+    def speed() -> float:
+        samples.append((time.monotonic(), float(np.linalg.norm(ur.tool_velocity()[:2]))))
+        return samples[-1][1]
+
+    try:
+        pid = child_pid(proc.pid, "driver")
+        wait_phase(speed, when)
+        t_kill = time.monotonic()
+        os.kill(pid, SIGNALS[sig])
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            speed()
+            time.sleep(0.002)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    t_still = still_from(samples, t_kill)
+    stop = None if t_still is None else t_still - t_kill
+    counts, truncated = decode(mcap)
+    record_property("exit", proc.returncode)
+    record_property("stop_s", None if stop is None else round(stop, 3))
+    record_property("mcap", f"{sum(counts.values())} messages" + (", truncated" * truncated))
+    print(f"driver SIG{sig} at {when}: exit {proc.returncode}, tool still after "
+          f"{stop if stop is None else round(1000 * stop)} ms, MCAP {sum(counts.values())}")
+    assert proc.returncode == 3 and "tamp-ur5-driver died" in out, out
+    # SIGKILL: the RTDE watchdog (0.1 s) then the braking; SIGTERM: the driver's speedStop
+    assert stop is not None and stop < 0.2, samples[-20:]
+    assert counts[TOOL_POSE] > 0 and counts[CMD_VEL] > 0 and not truncated, counts
+
+
 def mcap_counts(path: Path) -> dict[str, int]:
     """Messages per topic in an MCAP file."""
-    from mcap.reader import make_reader
-
-    counts: dict[str, int] = {}
-    with path.open("rb") as f:
-        for _, channel, _ in make_reader(f).iter_messages():
-            counts[channel.topic] = counts.get(channel.topic, 0) + 1
-    return counts
+    return dict(decode(path)[0])

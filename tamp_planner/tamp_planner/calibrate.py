@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from .config import UNCERTAINTY_LEVELS, PlannerConfig
+from .recording import Recording
 from .rollout import Rollouts
 from .scene import Scene, SceneError, load_scene
 from .task import task_of
@@ -88,19 +89,10 @@ class Action:
 def read_run(path: Path, bodies: list[str]) -> Run:
     """The poses of `bodies` and of the tool, the fingers, the commands, the decisions and
     the end of a recording (an MCAP file: `_scene_of` checks), up to where it ends."""
-    from mcap.exceptions import McapError
-    from mcap.reader import make_reader
-    from mcap_ros2.decoder import DecoderFactory
-
-    with path.open("rb") as f:
-        run = Run(path)
-        topics = {f"/optitrack/{b}/pose": b for b in bodies} | {"/ur5/tool_pose": "tool"}
-        reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        try:
-            for _s, channel, message, msg in reader.iter_decoded_messages(log_time_order=False):
-                _add(run, channel.topic, message.log_time * 1e-9, msg, topics)
-        except (McapError, EOFError, ValueError, OSError, AssertionError):
-            pass  # a truncated file: what it holds up to there
+    run = Run(path)
+    topics = {f"/optitrack/{b}/pose": b for b in bodies} | {"/ur5/tool_pose": "tool"}
+    for topic, log_time, msg in Recording(path).messages():  # up to where it ends
+        _add(run, topic, log_time * 1e-9, msg, topics)
     for series in (run.fingers, run.commands, *run.poses.values()):
         series.sort(key=lambda item: item[0])
     run.plans.sort()

@@ -66,6 +66,8 @@ class Observer:
         self.max_age_s, self.rest_window_s = max_age_s, rest_window_s
         self.rest_tolerance_m = rest_tolerance_m
         self._history: dict[str, deque[Sample]] = {b: deque(maxlen=512) for b in bodies}
+        self._refused: dict[str, tuple[float, str]] = {}  #: body -> (t, why) of the last
+        self.refused = dict.fromkeys(bodies, 0)  #: poses refused so far, per body
         self._lock = threading.Lock()
 
     def update(self, body: str, sample: Sample) -> None:
@@ -77,6 +79,15 @@ class Observer:
             if history and sample.t < history[-1].t:
                 history.clear()  # time jumped back (a replay restarted, or sim time reset)
             history.append(sample)
+
+    def refuse(self, body: str, t: float, why: str) -> None:
+        """A pose of body that arrived at t (s) and cannot be used (`why`): counted, and
+        `problem` reports it until a good pose of that body comes."""
+        if body not in self._history:
+            return
+        with self._lock:
+            self._refused[body] = (t, why)
+            self.refused[body] += 1
 
     def latest(self, body: str) -> Sample | None:
         """The last pose of a body, or None if none has come."""
@@ -95,6 +106,10 @@ class Observer:
         """Why the observations cannot be trusted now, or None if every body is healthy."""
         for body in self.bodies:
             last = self.latest(body)
+            with self._lock:
+                refused = self._refused.get(body)
+            if refused is not None and (last is None or refused[0] >= last.t):
+                return f"pose of {body} refused: {refused[1]}"
             if last is None:
                 return f"no pose of {body} yet"
             if not last.finite():

@@ -19,6 +19,7 @@ import threading
 
 import rclpy
 from geometry_msgs.msg import PoseStamped, TwistStamped
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.time import Time
@@ -39,11 +40,12 @@ from tamp_planner.ros.interface import (
     body_topic,
     joint_state_msg,
     planar_pose_msg,
+    stamp_problem,
 )
 from tamp_planner.ros.priority import raise_priority
 from tamp_planner.ros.runner import given_params, run_node
 
-from .params import BridgeParams, parse_params
+from .params import BridgeParams, ParamError, parse_params
 from .sim import (
     CommandLatch,
     DelayLine,
@@ -58,6 +60,7 @@ from .sim import (
 )
 
 NODE_NAME = "tamp_sim_bridge"
+RESET_TIMEOUT_S = 5.0  #: a reset (new scene_file or seed) waits this long for the physics
 _WARN_PERIOD_S = 1.0
 
 
@@ -68,23 +71,24 @@ class SimBridge(Node):
         super().__init__(NODE_NAME, automatically_declare_parameters_from_overrides=True)
         self.params: BridgeParams = parse_params(given_params(self))
         p = self.params
-        self.sim = ExecutionWorld(p.scene, p.uncertainty, p.seed, p.workspace_margin,
-                                  p.physics_config, p.reality)
-        cell = self.sim.cell
         self.limits = Limits(p.max_linear_speed, p.max_yaw_rate, p.max_finger_speed)
-        # the latch runs on wall time; the cell's latency is in sim time
-        self.latch = CommandLatch(p.watchdog_s,
-                                  latency_s=cell.command_latency_s / p.real_time_factor)
-        self._noise = ((p.pose_noise_std, p.pose_noise_std) if p.pose_noise_std
-                       else (cell.mocap_noise_m, cell.mocap_noise_rad))
-        self.pacer = Pacer(p.real_time_factor, self.sim.h)
-        self.ticker = Ticker(1.0 / p.pose_rate_hz, self.sim.time)
-        self.delay = DelayLine(p.pose_latency_s or cell.mocap_latency_s)
+        self._pose_pubs: dict[str, object] = {}
+        self._build(p)
         self.clamped = 0  #: commands clamped to the limits
-        self.rejected = 0  #: commands ignored (NaN/inf or wrong frame)
+        self.rejected = 0  #: commands ignored (NaN/inf, wrong frame or stamp)
+        self.fastest = (0.0, 0.0)  #: the fastest command applied: m/s, rad/s
         self.error: BaseException | None = None  #: what stopped the physics thread, if anything
         self._wall = Clock(clock_type=ClockType.SYSTEM_TIME)
-        self._make_publishers()
+        self._tool_pub = self.create_publisher(PoseStamped, TOOL_POSE, SENSOR_QOS)
+        self._joint_pub = self.create_publisher(JointState, JOINT_STATES, SENSOR_QOS)
+        self._clock_pub = (self.create_publisher(ClockMsg, CLOCK, CLOCK_QOS)
+                           if p.sim_time else None)
+        for name in ("scene_file", "seed"):  # the episode's: settable at run time (reset)
+            if not self.has_parameter(name):
+                self.declare_parameter(name, getattr(p, name))
+        self._reset: tuple[BridgeParams, threading.Event] | None = None
+        self._reset_lock = threading.Lock()
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_subscription(TwistStamped, CMD_VEL, self._on_cmd_vel, COMMAND_QOS)
         self.create_subscription(Float64, GRIPPER_CMD, self._on_gripper_cmd, COMMAND_QOS)
         self._stop = stop
@@ -94,27 +98,76 @@ class SimBridge(Node):
             self.get_logger().warning(
                 f"pose_rate_hz {p.pose_rate_hz} exceeds the physics rate; poses are published "
                 f"at most once per physics step ({1.0 / self.sim.h:.0f} Hz of sim time)")
+
+    def _build(self, p: BridgeParams) -> None:
+        """The episode's execution world, pacing and pose publishers for params p."""
+        self.params = p
+        self.sim = ExecutionWorld(p.scene, p.uncertainty, p.seed, p.workspace_margin,
+                                  p.physics_config, p.reality)
+        cell = self.sim.cell
+        # the latch runs on wall time; the cell's latency is in sim time
+        self.latch = CommandLatch(p.watchdog_s,
+                                  latency_s=cell.command_latency_s / p.real_time_factor)
+        self._noise = ((p.pose_noise_std, p.pose_noise_std) if p.pose_noise_std
+                       else (cell.mocap_noise_m, cell.mocap_noise_rad))
+        self.pacer = Pacer(p.real_time_factor, self.sim.h)
+        self.ticker = Ticker(1.0 / p.pose_rate_hz, self.sim.time)
+        self.delay = DelayLine(p.pose_latency_s or cell.mocap_latency_s)
+        for name in self.sim.world.object_names:
+            if name not in self._pose_pubs:
+                self._pose_pubs[name] = self.create_publisher(PoseStamped, body_topic(name),
+                                                              SENSOR_QOS)
+        self._object_pubs = [self._pose_pubs[n] for n in self.sim.world.object_names]
         self.get_logger().info(
             f"scene {p.scene.name!r} ({len(p.scene.objects)} objects), b={self.sim.b}, "
             f"reality {p.reality.name} {cell.draws or ''}, "
             f"seed {p.seed}, real_time_factor {p.real_time_factor}, poses at "
             f"{p.pose_rate_hz} Hz")
 
-    def _make_publishers(self) -> None:
-        names = self.sim.world.object_names
-        self._pose_pubs = [self.create_publisher(PoseStamped, body_topic(n), SENSOR_QOS)
-                           for n in names]
-        self._tool_pub = self.create_publisher(PoseStamped, TOOL_POSE, SENSOR_QOS)
-        self._joint_pub = self.create_publisher(JointState, JOINT_STATES, SENSOR_QOS)
-        self._clock_pub = (self.create_publisher(ClockMsg, CLOCK, CLOCK_QOS)
-                           if self.params.sim_time else None)
+    # --- reset between episodes (executor thread, applied by the physics thread) ---------
+    def _on_set_parameters(self, params: list) -> SetParametersResult:
+        """A new episode: scene_file and/or seed set at run time. The new world is built
+        and validated here, swapped in by the physics thread between two steps, and the
+        call returns once it runs (or with the reason it was refused)."""
+        given = {q.name: q.value for q in params}
+        fixed = sorted(set(given) - {"scene_file", "seed", "use_sim_time"})
+        if fixed:
+            return SetParametersResult(successful=False,
+                                       reason=f"{', '.join(fixed)}: set at start only")
+        if not {"scene_file", "seed"} & set(given):
+            return SetParametersResult(successful=True)
+        try:
+            p = parse_params({**given_params(self), **given})
+        except ParamError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        done = threading.Event()
+        with self._reset_lock:
+            self._reset = (p, done)
+        if not done.wait(RESET_TIMEOUT_S):
+            return SetParametersResult(successful=False, reason="the physics thread is stuck")
+        return SetParametersResult(successful=True)
+
+    def _apply_reset(self) -> None:
+        """Physics thread: swap in a pending episode's world."""
+        with self._reset_lock:
+            pending, self._reset = self._reset, None
+        if pending is None:
+            return
+        self.sim.zero()
+        self._build(pending[0])
+        self.pacer.start(self.sim.time)
+        pending[1].set()
 
     # --- commands (executor thread) ------------------------------------------------------
     def _on_cmd_vel(self, msg: TwistStamped) -> None:
         t = msg.twist
         twist = (t.linear.x, t.linear.y, t.angular.z)
+        late = stamp_problem(msg.header.stamp, self._clock_s())
         if msg.header.frame_id not in ("", FRAME):
             self._reject(f"cmd_vel in frame {msg.header.frame_id!r}, expected {FRAME!r}")
+            twist = (0.0, 0.0, 0.0)
+        elif late is not None:
+            self._reject(f"cmd_vel {late}")
             twist = (0.0, 0.0, 0.0)
         elif not all(math.isfinite(v) for v in twist):
             self._reject(f"non-finite cmd_vel {twist}")
@@ -122,6 +175,8 @@ class SimBridge(Node):
         else:
             twist, clamped = clamp_twist(*twist, self.limits)
             self.clamped += clamped
+        self.fastest = (max(self.fastest[0], math.hypot(twist[0], twist[1])),
+                        max(self.fastest[1], abs(twist[2])))
         self.latch.set_twist(twist)
 
     def _on_gripper_cmd(self, msg: Float64) -> None:
@@ -133,6 +188,12 @@ class SimBridge(Node):
             rate, clamped = clamp_finger(rate, self.limits)
             self.clamped += clamped
         self.latch.set_finger(rate)
+
+    def _clock_s(self) -> float:
+        """Now on the clock the bridge stamps with (s): sim time off real time, else wall."""
+        if self.params.sim_time:
+            return self.sim.time
+        return self._wall.now().nanoseconds * 1e-9
 
     def _reject(self, what: str) -> None:
         self.rejected += 1
@@ -148,6 +209,7 @@ class SimBridge(Node):
         try:
             self.pacer.start(self.sim.time)
             while not self._stop.is_set():
+                self._apply_reset()
                 dropped = self.pacer.dropped_s
                 for _ in range(self.pacer.steps_due(self.sim.time)):
                     self.sim.step(self.latch.command())
@@ -192,7 +254,7 @@ class SimBridge(Node):
         self._joint_pub.publish(joint_state_msg(snap.gripper, snap.gripper_vel, stamp))
 
     def _publish_objects(self, snap: Snapshot, stamp) -> None:
-        for pub, (x, y, yaw), z in zip(self._pose_pubs, snap.objects, snap.object_z,
+        for pub, (x, y, yaw), z in zip(self._object_pubs, snap.objects, snap.object_z,
                                        strict=True):
             pub.publish(planar_pose_msg(x, y, yaw, z, stamp))
 
@@ -205,7 +267,8 @@ class SimBridge(Node):
         self.sim.zero()
         rclpy.logging.get_logger(f"{NODE_NAME}.exit").info(
             f"stopped at sim time {self.sim.time:.2f} s: {self.clamped} commands clamped, "
-            f"{self.rejected} ignored, {self.sim.workspace_stops} steps at the workspace "
+            f"{self.rejected} ignored, fastest applied {self.fastest[0]:.4f} m/s "
+            f"{self.fastest[1]:.4f} rad/s, {self.sim.workspace_stops} steps at the workspace "
             f"limit, {self.pacer.dropped_s:.3f} s of sim time dropped (late)")
 
     def exit_code(self) -> int:

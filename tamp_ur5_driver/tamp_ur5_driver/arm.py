@@ -129,9 +129,9 @@ class ArmLoop:
                 backoff.reset()
                 self._cycle(stop)
             except ArmLost as exc:
-                self._drop()
-                delay = backoff.next_delay()
+                delay = backoff.next_delay()  # reported first: the clean-up can be slow
                 self._report(ERROR, f"robot connection lost: {exc}; retry in {delay:.2f} s")
+                self._drop()
                 stop.wait(delay)
             except ArmFault as exc:
                 self.fault = str(exc)

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 import sys
 import threading
+import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -45,6 +46,7 @@ from tamp_planner.ros.interface import (
     body_topic,
     joint_state_msg,
     planar_pose_msg,
+    stamp_problem,
 )
 from tamp_planner.ros.runner import given_params, run_node
 
@@ -108,11 +110,13 @@ class DriverNode(Node):
     def _on_cmd_vel(self, msg: TwistStamped) -> None:
         t = msg.twist
         twist = (t.linear.x, t.linear.y, t.angular.z)
-        if msg.header.frame_id not in ("", FRAME) or not all(map(math.isfinite, twist)):
+        late = stamp_problem(msg.header.stamp, time.time())
+        if (msg.header.frame_id not in ("", FRAME) or not all(map(math.isfinite, twist))
+                or late is not None):
             self.arm.shaper.counters.rejected += 1
             self.get_logger().warning(f"ignored cmd_vel {twist} in frame "
-                                      f"{msg.header.frame_id!r} (taken as zero)",
-                                      throttle_duration_sec=_WARN_PERIOD_S)
+                                      f"{msg.header.frame_id!r}{', ' + late if late else ''} "
+                                      "(taken as zero)", throttle_duration_sec=_WARN_PERIOD_S)
             twist = ZERO
         self.twist.set(twist)
 

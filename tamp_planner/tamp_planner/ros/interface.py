@@ -105,6 +105,48 @@ def pose_msg_to_planar(msg: PoseStamped) -> tuple[float, float, float]:
     return float(p.x), float(p.y), yaw
 
 
+#: Input checks (`pose_problem`, `stamp_problem`): a stamp further than this from the
+#: receiver's clock (s) is refused, ahead or behind; 0 (unstamped) is taken as now. chosen:
+#: the planner, the bridge and the driver run on one PC or on NTP-synchronised ones, and
+#: motion capture is stale after 0.2 s anyway.
+STAMP_TOLERANCE_S = 1.0
+#: a position beyond this from the table origin (m) is not the cell's
+MAX_POSITION_M = 10.0
+#: a quaternion whose norm is off 1 by more than this is refused (zero: not a rotation)
+QUAT_NORM_TOLERANCE = 0.1
+
+
+def stamp_problem(stamp, now_s: float) -> str | None:
+    """Why a header stamp (builtin Time) cannot be of now (s, the receiver's clock), or
+    None; an unset (zero) stamp passes."""
+    t = stamp.sec + stamp.nanosec * 1e-9
+    if t == 0.0:
+        return None
+    if t > now_s + STAMP_TOLERANCE_S:
+        return f"stamped {t - now_s:.2f} s in the future (clocks out of sync?)"
+    if t < now_s - STAMP_TOLERANCE_S:
+        return f"stamped {now_s - t:.2f} s in the past"
+    return None
+
+
+def pose_problem(msg: PoseStamped, now_s: float) -> str | None:
+    """Why a motion-capture or tool pose cannot be used, or None: a frame other than the
+    table's, a stamp far from now, a position not finite or beyond MAX_POSITION_M, or an
+    orientation that is not a unit quaternion."""
+    if msg.header.frame_id not in ("", FRAME):
+        return f"in frame {msg.header.frame_id!r}, expected {FRAME!r}"
+    p, q = msg.pose.position, msg.pose.orientation
+    position, quat = (p.x, p.y, p.z), (q.x, q.y, q.z, q.w)
+    if not all(map(math.isfinite, (*position, *quat))):
+        return "not finite"
+    if max(map(abs, position)) > MAX_POSITION_M:
+        return f"position {tuple(round(v, 2) for v in position)} m is off the cell"
+    norm = math.sqrt(sum(v * v for v in quat))
+    if abs(norm - 1.0) > QUAT_NORM_TOLERANCE:
+        return f"orientation is not a rotation (quaternion norm {norm:.3g})"
+    return stamp_problem(msg.header.stamp, now_s)
+
+
 def twist_msg(vx: float, vy: float, wz: float, stamp, frame: str = FRAME) -> TwistStamped:
     """TwistStamped of a planar velocity command (m/s, m/s, rad/s)."""
     msg = TwistStamped()

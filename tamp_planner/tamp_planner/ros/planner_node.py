@@ -142,8 +142,15 @@ class PlannerNode(Node):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _on_pose(self, body: str, msg: PoseStamped) -> None:
+        now = self._now()
+        why = interface.pose_problem(msg, now)
+        if why is not None:  # zero commands until a good pose comes; the status says why
+            self.observer.refuse(body, now, why)
+            self.get_logger().warning(f"refused a pose of {body}: {why}",
+                                      throttle_duration_sec=1.0)
+            return
         x, y, yaw = interface.pose_msg_to_planar(msg)
-        self.observer.update(body, Sample(self._now(), x, y, float(msg.pose.position.z), yaw))
+        self.observer.update(body, Sample(now, x, y, float(msg.pose.position.z), yaw))
 
     def _on_joints(self, msg: JointState) -> None:
         if "fingers" in msg.name:
@@ -170,7 +177,7 @@ class PlannerNode(Node):
         self._publish_status()
 
     def _publish_status(self) -> None:
-        status = dict(self._status)
+        status = {**self._status, "refused_poses": sum(self.observer.refused.values())}
         if self._fault and status["state"] == "running":
             status["reason"] = self._fault
         self.status_pub.publish(status_msg(status, self.get_clock().now().to_msg()))

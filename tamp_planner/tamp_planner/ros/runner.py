@@ -26,6 +26,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from .params import ParamError
+from .priority import raise_priority
 
 
 class StackNode(Protocol):
@@ -39,6 +40,7 @@ class StackNode(Protocol):
 
 
 def _spin(executor: SingleThreadedExecutor) -> None:
+    raise_priority()  # the callbacks that latch, and the timers that stream, commands
     try:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -50,7 +52,9 @@ def spin_until(node: Node, stop: threading.Event, shutdown: Callable[[], None]) 
     down; then `shutdown()` (the node's own stop), the executor, the node and rclpy.
 
     One SingleThreadedExecutor thread: at 240 poses/s it costs 18% of a core against 39%
-    for a MultiThreadedExecutor, CPU the planner's rollouts then get."""
+    for a MultiThreadedExecutor, CPU the planner's rollouts then get. It runs at raised
+    priority (`priority.raise_priority`): on a busy machine the commands still stream at
+    their rate and the watchdogs still see them; the planner's rollouts do not inherit it."""
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     spinner = threading.Thread(target=_spin, args=(executor,), daemon=True)
