@@ -27,8 +27,9 @@ from tamp_planner.ros import interface
 
 ROOT = Path(__file__).resolve().parents[1]
 BRINGUP = [sys.executable, str(ROOT / "bringup_scripts" / "bringup.py")]
-#: push-low seed 3 (a tuning seed): two actions, so there is a settling phase mid-run
-RUN = ["--task", "push-low", "--seed", "3", "--planner", "tampc"]
+#: push-high seed 1 (a tuning seed): about five actions, so there is a settling phase
+#: mid-run (a one-action push-low episode can end before any)
+RUN = ["--task", "push-high", "--seed", "1", "--planner", "tampc"]
 DEFAULT = {("recorder", "push", "KILL"), ("bridge", "push", "TERM"),
            ("planner", "settle", "KILL"), ("planner", "push", "TERM")}
 CASES = [pytest.param(v, w, s, marks=() if (v, w, s) in DEFAULT else pytest.mark.slow,
