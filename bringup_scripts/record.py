@@ -405,7 +405,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         while not stop.is_set() and recorder.error is None:
             executor.spin_once(timeout_sec=0.1)
-        print(STOPPING, flush=True)
+        if recorder.error is None:
+            print(STOPPING, flush=True)
         drain_until = time.monotonic() + args.drain
         while time.monotonic() < drain_until and recorder.error is None:
             executor.spin_once(timeout_sec=0.02)

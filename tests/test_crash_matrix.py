@@ -112,7 +112,8 @@ def test_a_full_disk_under_the_recorder_stops_the_run_and_keeps_the_file(
     out = done.stdout + done.stderr
     print(out.strip().splitlines()[-3:])
     assert done.returncode == 3, out
-    assert "recorder died" in out and "No space left on device" in out, out
+    assert "recorder died (exit status 1): cannot write" in out, out
+    assert "No space left on device" in out, out
     counts, truncated = decode(keep / "run.mcap")
     print(f"kept {sum(counts.values())} messages, truncated {truncated}: {dict(counts)}")
     assert counts[interface.JOINT_STATES] > 100, counts

@@ -126,9 +126,9 @@ class SimBridge(Node):
 
     # --- reset between episodes (executor thread, applied by the physics thread) ---------
     def _on_set_parameters(self, params: list) -> SetParametersResult:
-        """A new episode: scene_file and/or seed set at run time. The new world is built
-        and validated here, swapped in by the physics thread between two steps, and the
-        call returns once it runs (or with the reason it was refused)."""
+        """A new episode: scene_file and/or seed set at run time. The parameters are
+        validated here; the physics thread builds the new world between two steps, and
+        the call returns once it runs (or with the reason it was refused)."""
         given = {q.name: q.value for q in params}
         fixed = sorted(set(given) - {"scene_file", "seed", "use_sim_time"})
         if fixed:
@@ -144,7 +144,13 @@ class SimBridge(Node):
         with self._reset_lock:
             self._reset = (p, done)
         if not done.wait(RESET_TIMEOUT_S):
-            return SetParametersResult(successful=False, reason="the physics thread is stuck")
+            with self._reset_lock:  # withdrawn: it must not land later, unannounced
+                withdrawn = self._reset is not None and self._reset[1] is done
+                if withdrawn:
+                    self._reset = None
+            if withdrawn or not done.wait(RESET_TIMEOUT_S):  # else it is being built
+                return SetParametersResult(successful=False,
+                                           reason="the physics thread is stuck")
         return SetParametersResult(successful=True)
 
     def _apply_reset(self) -> None:
