@@ -14,7 +14,10 @@ Threads: the episode loop (planning included) runs in a thread of its own; a sin
 executor thread serves the pose callbacks and the 50 Hz command stream meanwhile.
 
 Safety: the command stream is zero whenever motion capture is stale (> 0.2 s), not
-finite or missing a body; the status says why, and the node keeps running.
+finite or missing a body, or its last pose of a body was refused (`interface.pose_problem`:
+another frame, a stamp > 1 s from the node's clock, off the cell, not a unit quaternion);
+the status says why and counts the refused poses (`refused_poses`), and the node keeps
+running.
 
 Parameters (`PlannerNodeParams`): scene_file (required), planner, uncertainty, seed,
 time_limit_s, command_rate_hz, and every planner setting of tamp_planner.config by name
