@@ -66,6 +66,7 @@ from .params import (
     settings,
     uncertainty,
 )
+from .priority import restore_priority
 from .runner import given_params, run_node
 from .scene_markers import scene_markers
 
@@ -94,6 +95,7 @@ class PlannerNode(Node):
 
     def __init__(self, stop: threading.Event) -> None:
         super().__init__(NODE_NAME, automatically_declare_parameters_from_overrides=True)
+        restore_priority()  # its DDS threads are up at raised priority; the rollouts are not
         self.params = parse_params(PlannerNodeParams, given_params(self))
         p = self.params
         self.scene: Scene = scene_param(p.scene_file)

@@ -26,7 +26,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from .params import ParamError
-from .priority import raise_priority
+from .priority import raise_priority, restore_priority
 
 
 class StackNode(Protocol):
@@ -104,12 +104,15 @@ def run_node(name: str, make: Callable[[threading.Event], Node], args: list[str]
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
+    raise_priority()  # the DDS threads made with the node inherit it (priority.py)
     try:
         node = make(stop)
     except ParamError as exc:
         print(f"{name}: error: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    finally:
+        restore_priority()  # the main thread only waits
     spin_until(node, stop, node.shutdown)  # type: ignore[attr-defined]
     return node.exit_code()  # type: ignore[attr-defined]
 
