@@ -48,6 +48,7 @@ from tamp_planner.ros.interface import (
     planar_pose_msg,
     stamp_problem,
 )
+from tamp_planner.ros.priority import restore_priority
 from tamp_planner.ros.runner import given_params, run_node
 
 from .arm import ArmLoop, ArmOutputs
@@ -71,6 +72,7 @@ class DriverNode(Node):
 
     def __init__(self, stop: threading.Event) -> None:
         super().__init__(NODE_NAME, automatically_declare_parameters_from_overrides=True)
+        restore_priority()  # DDS threads are up at raised priority; the node's own are not
         self.params: DriverParams = parse_params(given_params(self))
         p, cal = self.params, self.params.calibration
         self.twist, self.fingers = Latch(), Latch()

@@ -6,9 +6,10 @@ Linux niceness is per thread and a new thread inherits its creator's. So a node 
 at raised priority (`runner.run_node`): the DDS threads the middleware starts as the node
 is made (receive, events, async writes) inherit it, and a safety loop never waits on a
 lock held by a starved DDS thread (seen under load: the bridge's physics thread stalled
-0.33 s, its DDS threads at niceness 0). A node whose own threads must not run above the
-machine (the planner's rollouts) lowers itself back (`restore_priority`) once its node
-exists.
+0.33 s, its DDS threads at niceness 0). Every node then lowers itself back
+(`restore_priority`) once its node exists, so its own threads (the planner's rollouts,
+the NatNet client, whose loops must not run above Motive and the rest of the machine)
+start at normal priority, and only the loops that stop the robot raise themselves.
 """
 
 from __future__ import annotations
