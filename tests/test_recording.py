@@ -37,7 +37,8 @@ def _bringup(tmp_path: Path, seed: int, domain: int, episodes: int = 1,
                                      "--episodes", str(episodes), *extra],
                           capture_output=True, text=True, timeout=180 * episodes,
                           env=ros_env(domain))
-    assert done.returncode == 0, done.stdout + done.stderr
+    # 0 success, 1 the task failed (a drop, now and then): either way a whole recording
+    assert done.returncode in (0, 1), done.stdout + done.stderr
     records = [json.loads(line) for line in done.stdout.splitlines() if line.startswith("{")]
     assert [r["seed"] for r in records] == list(range(seed, seed + episodes)), done.stdout
     return [(r, Path(r["mcap"])) for r in records]
@@ -58,7 +59,8 @@ def test_ten_short_episodes_are_recorded_whole(tmp_path: Path) -> None:
         assert record["recording"] == [], record  # bringup's own check of its recording
         assert record["scene"] == f"push-low-{record['seed']}", record
         states, plans, commands, truncated = read_run(mcap)
-        assert not truncated and states[-1] == "success", (mcap, states[-3:])
+        final = "success" if record["success"] else "failed"
+        assert not truncated and states[-1] == final, (mcap, states[-3:])
         assert len(plans) >= record["n_actions"] >= 1
         moving = sum(1 for _, m in commands if m)
         assert moving >= 0.8 * 25 * record["n_actions"], (mcap, moving)  # 50 Hz for 0.5 s

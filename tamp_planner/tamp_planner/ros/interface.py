@@ -110,8 +110,9 @@ def pose_msg_to_planar(msg: PoseStamped) -> tuple[float, float, float]:
 #: the planner, the bridge and the driver run on one PC or on NTP-synchronised ones, and
 #: motion capture is stale after 0.2 s anyway.
 STAMP_TOLERANCE_S = 1.0
-#: a position beyond this from the table origin (m) is not the cell's
-MAX_POSITION_M = 10.0
+#: a position beyond this from the table origin (m) is not the cell's (1e30, a unit
+#: mix-up), however far an object that fell off the table has fallen by then
+MAX_POSITION_M = 1000.0
 #: a quaternion whose norm is off 1 by more than this is refused (zero: not a rotation)
 QUAT_NORM_TOLERANCE = 0.1
 
