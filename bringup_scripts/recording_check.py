@@ -10,7 +10,9 @@ What "complete" means (for a run whose planner reported N executed actions):
 - `/tamp/plan` holds at least one message per decision (N);
 - `/tamp/cmd_vel` covers every executed action at the command rate: after each of the
   first N `/tamp/plan` messages (and before the next) at least COVERAGE x dt x rate
-  non-zero commands were recorded.
+  non-zero commands were recorded, unless a status in that window says the planner cut
+  the action short (`action aborted: ...` or `action skipped: ...`: its motion capture
+  failed), which is the run's story, not a hole in its record.
 
 It reads with mcap_ros2's decoder (no rclpy, no graph). A truncated file is read up to
 where it ends, and says so. Exit status of the script: 0 complete, 1 incomplete, 2 the
@@ -28,42 +30,57 @@ from mcap.exceptions import McapError
 from tamp_planner.recording import Recording
 
 PLAN, STATUS, CMD_VEL = "/tamp/plan", "/tamp/status", "/tamp/cmd_vel"
+#: status reasons of an action the planner cut short (tamp_planner.ros.execution)
+CUT_SHORT = ("action aborted:", "action skipped:")
 FINAL = ("success", "failed")
 #: Share of an action's dt x rate commands that must be in the recording. chosen: the
-#: node streams at its timer's rate, which a loaded machine stretches by a few percent;
-#: an action aborted by a motion-capture fault streams less and is reported here.
+#: node streams at its timer's rate, which a loaded machine stretches by a few percent.
+#: An action the planner cut short says so in its status and is not counted (CUT_SHORT).
 COVERAGE = 0.8
 
 
-def _status_state(msg: object) -> str | None:
+def _status_state(msg: object) -> tuple[str, str] | None:
+    """(state, reason) of a /tamp/status message, or None if it is not the planner's."""
     for status in getattr(msg, "status", []):
         if status.name == "tamp_planner":
-            return status.message
+            reason = next((v.value for v in status.values if v.key == "reason"), "")
+            return status.message, reason
     return None
 
 
 def read_run(path: Path) -> tuple[list[str], list[int], list[tuple[int, bool]], bool]:
     """(status states in order, /tamp/plan log times (ns), /tamp/cmd_vel (log time ns,
     non-zero), truncated) of a recording."""
+    states, plans, commands, _, truncated = read_run_with_cuts(path)
+    return states, plans, commands, truncated
+
+
+def read_run_with_cuts(path: Path) -> tuple[list[str], list[int], list[tuple[int, bool]],
+                                            list[int], bool]:
+    """read_run's figures, and the log times (ns) of the statuses that say an action was
+    cut short by the planner itself (`action aborted: ...`, `action skipped: ...`: its
+    motion capture failed), before the truncation flag."""
+    cuts: list[int] = []
     states: list[str] = []
     plans: list[int] = []
     commands: list[tuple[int, bool]] = []
     recording = Recording(path)
     for topic, log_time, decoded in recording.messages([PLAN, STATUS, CMD_VEL]):
         if topic == STATUS:
-            state = _status_state(decoded)
-            if state is not None:
-                states.append(state)
+            status = _status_state(decoded)
+            if status is not None:
+                states.append(status[0])
+                if status[1].startswith(CUT_SHORT):
+                    cuts.append(log_time)
         elif topic == PLAN:
             plans.append(log_time)
         else:
             t = decoded.twist
             commands.append((log_time, any(v != 0.0 for v in (t.linear.x, t.linear.y,
                                                               t.angular.z))))
-    truncated = recording.truncated
     plans.sort()
     commands.sort()
-    return states, plans, commands, truncated
+    return states, plans, commands, sorted(cuts), recording.truncated
 
 
 def check_recording(path: str | Path, n_actions: int, dt: float = 0.5,
@@ -72,7 +89,7 @@ def check_recording(path: str | Path, n_actions: int, dt: float = 0.5,
     docstring); [] if it is complete."""
     path = Path(path)
     try:
-        states, plans, commands, truncated = read_run(path)
+        states, plans, commands, cuts, truncated = read_run_with_cuts(path)
     except (OSError, McapError, ValueError) as exc:
         return [f"{path}: cannot read: {exc}"]
     problems = [f"{path} ends early (truncated)"] if truncated else []
@@ -85,6 +102,8 @@ def check_recording(path: str | Path, n_actions: int, dt: float = 0.5,
     need = COVERAGE * dt * rate_hz
     bounds = plans[:n_actions] + [2**63]
     for k in range(min(n_actions, len(plans))):
+        if any(bounds[k] <= t < bounds[k + 1] for t in cuts):
+            continue  # the planner cut this action short, and its status says why
         moving = sum(1 for t, m in commands if m and bounds[k] <= t < bounds[k + 1])
         if moving < need:
             problems.append(f"{CMD_VEL} has {moving} commands for action {k + 1} "

@@ -15,8 +15,11 @@ from pathlib import Path
 
 from mcap.reader import make_reader
 from mcap.writer import Writer
+from rclpy.serialization import serialize_message
+from rclpy.time import Time
 
 from rostools import bringup_domain, ros_env
+from tamp_planner.ros.markers import status_msg
 
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT / "bringup_scripts") not in sys.path:
@@ -69,8 +72,10 @@ def test_ten_short_episodes_are_recorded_whole(tmp_path: Path) -> None:
               f"moving commands, {len(commands)} commands, last status {states[-1]}")
 
 
-def _copy_without(src: Path, dst: Path, topic: str, keep_first: int = 0) -> None:
-    """dst: src with the messages of topic left out (after its first keep_first)."""
+def _copy_without(src: Path, dst: Path, topic: str, keep_first: int = 0,
+                  cut_status: str | None = None) -> None:
+    """dst: src with the messages of topic left out (after its first keep_first); with
+    cut_status, a /tamp/status saying so (reason cut_status) just after every plan."""
     with src.open("rb") as f, dst.open("wb") as out:
         reader = make_reader(f)
         writer = Writer(out)
@@ -92,6 +97,15 @@ def _copy_without(src: Path, dst: Path, topic: str, keep_first: int = 0) -> None
                     continue
             writer.add_message(channels[channel.id], message.log_time, message.data,
                                message.publish_time)
+            if cut_status and channel.topic == PLAN:
+                status_channel = next(c for c in reader.get_summary().channels.values()
+                                      if c.topic == STATUS)
+                if status_channel.id in channels:
+                    data = serialize_message(status_msg({"state": "running",
+                                                         "reason": cut_status},
+                                                        Time().to_msg()))
+                    writer.add_message(channels[status_channel.id], message.log_time + 1,
+                                       data, message.log_time + 1)
         writer.finish()
 
 
@@ -106,6 +120,11 @@ def test_the_check_names_what_a_recording_misses(tmp_path: Path) -> None:
         _copy_without(mcap, holey, topic)
         problems = check_recording(holey, n)
         assert any(needle in p for p in problems), (topic, problems)
+    # an action the planner cut short, and said so, is its story, not a hole
+    excused = tmp_path / "aborted.mcap"
+    _copy_without(mcap, excused, CMD_VEL,
+                  cut_status="action aborted: pose of tool is stale (0.21 s old)")
+    assert check_recording(excused, n) == [], check_recording(excused, n)
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(mcap.read_bytes()[: mcap.stat().st_size // 2])
     assert check_recording(cut, n)  # half a file: truncated, the end missing

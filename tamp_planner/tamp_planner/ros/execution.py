@@ -118,8 +118,9 @@ class TopicExecution:
             self._check()
             time.sleep(_POLL_S)
         problem = self.observer.problem(self._now())
-        if problem:
+        if problem:  # in the status too: the recording check excuses this action
             self._warn(f"action skipped: {problem}")
+            self._say(f"action skipped: {problem}")
             return
         self._command(np.asarray(action, dtype=float))
         try:
@@ -129,6 +130,7 @@ class TopicExecution:
                 problem = self.observer.problem(self._now())
                 if problem:
                     self._warn(f"action aborted: {problem}")
+                    self._say(f"action aborted: {problem}")
                     break
                 time.sleep(_POLL_S)
         finally:
