@@ -42,7 +42,7 @@ from tamp_planner.ros.interface import (
     planar_pose_msg,
     stamp_problem,
 )
-from tamp_planner.ros.priority import raise_priority, restore_priority
+from tamp_planner.ros.priority import raise_priority
 from tamp_planner.ros.runner import given_params, run_node
 
 from .params import BridgeParams, ParamError, parse_params
@@ -69,7 +69,6 @@ class SimBridge(Node):
 
     def __init__(self, stop: threading.Event) -> None:
         super().__init__(NODE_NAME, automatically_declare_parameters_from_overrides=True)
-        restore_priority()  # DDS threads are up at raised priority; the node's own are not
         self.params: BridgeParams = parse_params(given_params(self))
         p = self.params
         self.limits = Limits(p.max_linear_speed, p.max_yaw_rate, p.max_finger_speed)

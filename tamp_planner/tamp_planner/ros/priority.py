@@ -6,10 +6,12 @@ Linux niceness is per thread and a new thread inherits its creator's. So a node 
 at raised priority (`runner.run_node`): the DDS threads the middleware starts as the node
 is made (receive, events, async writes) inherit it, and a safety loop never waits on a
 lock held by a starved DDS thread (seen under load: the bridge's physics thread stalled
-0.33 s, its DDS threads at niceness 0). Every node then lowers itself back
-(`restore_priority`) once its node exists, so its own threads (the planner's rollouts,
-the NatNet client, whose loops must not run above Motive and the rest of the machine)
-start at normal priority, and only the loops that stop the robot raise themselves.
+0.33 s, its DDS threads at niceness 0). The planner and the driver then lower
+themselves back (`restore_priority`) once their node exists, so their own threads (the
+planner's rollouts, the NatNet client, whose loops must not run above Motive and the rest
+of the machine) start at normal priority, and only the loops that stop the robot raise
+themselves. The sim bridge stays raised whole: it stands in for the robot, and a thread
+of its own at normal priority holding the GIL would hold its physics thread up.
 """
 
 from __future__ import annotations
