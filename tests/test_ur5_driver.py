@@ -742,9 +742,9 @@ def test_bringup_ur5_driver_killed_mid_run(tmp_path, files, cell, physics, when,
     t_still = still_from(samples, t_kill)
     stop = None if t_still is None else t_still - t_kill
     counts, truncated = decode(mcap)
-    record_property("exit", proc.returncode)
-    record_property("stop_s", None if stop is None else round(stop, 3))
-    record_property("mcap", f"{sum(counts.values())} messages" + (", truncated" * truncated))
+    record_property("crash_exit", proc.returncode)
+    record_property("crash_stop_s", None if stop is None else round(stop, 3))
+    record_property("crash_mcap", f"{sum(counts.values())} messages" + (", truncated" * truncated))
     print(f"driver SIG{sig} at {when}: exit {proc.returncode}, tool still after "
           f"{stop if stop is None else round(1000 * stop)} ms, MCAP {sum(counts.values())}")
     assert proc.returncode == 3 and "tamp-ur5-driver died" in out, out

@@ -80,14 +80,15 @@ def one_run(label: str, hogs: int, files: list[str]) -> dict:
 
 
 def summary(runs: list[dict], cores: int) -> str:
-    """A Markdown report: each run, then each figure idle beside loaded (median / max, ms)."""
+    """A Markdown report: each run, then each figure in seconds (a property named *_s)
+    idle beside loaded (median / max, ms)."""
     lines = [f"# The ROS and driver tests under load ({cores} cores)", "",
              "| run | stress-ng --cpu | tests | failed | wall s | CPU busy % |",
              "|---|---|---|---|---|---|"]
     for r in runs:
         lines.append(f"| {r['run']} | {r['hogs']} | {r['tests']} | "
                      f"{', '.join(r['failed']) or 0} | {r['wall_s']} | {r['cpu_busy_pct']} |")
-    names = sorted({k for r in runs for k in r["figures"]})
+    names = sorted({k for r in runs for k in r["figures"] if k.endswith("_s")})  # seconds
     lines += ["", "| figure (ms) | idle median | idle max | loaded median | loaded max | "
               "loaded n |", "|---|---|---|---|---|---|"]
     for name in names:
