@@ -183,6 +183,12 @@ class ArmLoop:
         status, payload = self.link.call(request, timeout_s)
         if status == "error" and request[0] not in ("connect", "state"):
             self._report(ERROR, f"{request[0]} failed: {payload}")
+            failed = payload
+            status, payload = self.link.call(("state",), timeout_s)
+            if status == "ok" and not payload.get("connected", True):  # type: ignore[union-attr]
+                # gone: a speedStop would wait (2 s) for a controller that cannot hear it;
+                # the armed RTDE watchdog stops the robot, and the loss is reported now
+                raise ArmLost(f"RTDE disconnected ({request[0]} failed: {failed})")
             self._stop_tool()
             status, payload = self.link.call(("state",), timeout_s)
         if status == "error":
