@@ -321,9 +321,8 @@ class RecorderWatch:
 
     def death(self) -> str | None:
         """How the recorder ended (or was told to stop, by someone else), or None."""
-        if self.proc.poll() is not None:
-            return exit_words(self.proc.returncode)
-        return "stopped by a signal" if self.stopping else None
+        ended = death(self.proc)
+        return ended or ("stopped by a signal" if self.stopping else None)
 
     def join(self, timeout_s: float = 2.0) -> None:
         """Wait for the end of the recorder's stdout (it has exited)."""
@@ -430,6 +429,11 @@ class Episode:
     scene_file: Path
 
 
+def with_seed(args: argparse.Namespace, seed: int) -> argparse.Namespace:
+    """The command line as one episode of a batch sees it: args with its own seed."""
+    return argparse.Namespace(**{**vars(args), "seed": seed})
+
+
 def episodes(args: argparse.Namespace, stamp: str) -> list[Episode]:
     """The run's episodes: seeds seed .. seed+N-1, one MCAP each (--record PATH, or
     runs/<stamp>.mcap; with N > 1 PATH-<seed>.mcap); scene files are written as needed."""
@@ -438,8 +442,7 @@ def episodes(args: argparse.Namespace, stamp: str) -> list[Episode]:
     for k in range(args.episodes):
         seed = args.seed + k
         mcap = base if args.episodes == 1 else base.with_name(f"{base.stem}-{seed}{base.suffix}")
-        out.append(Episode(k, seed, mcap, _scene_file(argparse.Namespace(
-            **{**vars(args), "seed": seed}), mcap)))
+        out.append(Episode(k, seed, mcap, _scene_file(with_seed(args, seed), mcap)))
     return out
 
 
@@ -502,8 +505,7 @@ def run_episode(stack: Stack, ep: Episode, lock: DomainLock) -> tuple[str, str |
     """One episode: recorder, execution node (started or reset), planner; supervise;
     stop the planner and the recorder. (outcome, reason, wall s)."""
     args, sup, interrupted = stack.args, stack.sup, stack.interrupted
-    commands = node_commands(argparse.Namespace(**{**vars(args), "seed": ep.seed}),
-                             ep.scene_file)
+    commands = node_commands(with_seed(args, ep.seed), ep.scene_file)
     started = time.monotonic()
     sup.watch.clear()
     recorder = RecorderWatch(spawn_recorder(ep.mcap, lock.domain, env=stack.env,
@@ -558,7 +560,7 @@ def run(args: argparse.Namespace) -> int:
             stats = stack.stats() if args.episodes > 1 else None
             if ep is eps[-1] or outcome == "aborted":  # its last log lines before ours
                 stack.stop()
-            codes.append(report(argparse.Namespace(**{**vars(args), "seed": ep.seed}),
+            codes.append(report(with_seed(args, ep.seed),
                                 outcome, reason, sup.watch, ep.mcap, wall,
                                 _planner_dt(args, ep.scene_file), stats))
             if outcome == "aborted":
