@@ -75,7 +75,8 @@ def test_a_process_killed_mid_run(tmp_path: Path, victim: str, when: str, sig: s
     stop = None if t_still is None else t_still - t_kill
     counts, truncated = decode(mcap)
     record_property("crash_exit", proc.returncode)
-    record_property("crash_stop_s", "gone" if victim == "bridge" else round(stop, 3))
+    record_property("crash_stop_s", "gone" if victim == "bridge" else
+                    None if stop is None else round(stop, 3))
     record_property("crash_mcap", f"{sum(counts.values())} messages" + (", truncated" * truncated))
     print(f"{victim} SIG{sig} at {when}: exit {proc.returncode}, still after "
           f"{stop if stop is None else round(1000 * stop)} ms, MCAP {sum(counts.values())} "

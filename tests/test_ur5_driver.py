@@ -409,8 +409,17 @@ def test_a_burst_of_bad_commands_never_exceeds_the_limits(procs, probe_on, files
     print(f"{rate:.0f} commands/s {sent}; fastest speedL {linear:.4f} m/s, {angular:.4f} "
           f"rad/s; driver: {counts}")
     assert linear <= MAX_LINEAR + 1e-9 and angular <= MAX_ANGULAR + 1e-9
-    steps = [math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(cmds, cmds[1:], strict=False)]
-    assert max(steps) <= MAX_ACCEL * 0.008 * 1.01  # the acceleration limit, per 8 ms cycle
+    # the acceleration limit, per 8 ms cycle, between speedLs with no speedStop between
+    # them (a stop, on a silence of the starved publisher, starts the ramp again from 0)
+    steps, last = [], None
+    for e in ur.events_of("command", t0):
+        if e.data[0] == SPEED_STOP:
+            last = None
+        elif e.data[0] == SPEEDL:
+            if last is not None:
+                steps.append(math.hypot(e.data[1][0] - last[0], e.data[1][1] - last[1]))
+            last = e.data[1]
+    assert max(steps) <= MAX_ACCEL * 0.008 * 1.01
     assert counts["ignored"] > 0 and counts["clamped"] > 0
 
 
