@@ -637,7 +637,9 @@ def report(args: argparse.Namespace, outcome: str, reason: str | None, watch: Wa
     word = "SUCCESS" if record["success"] else f"FAILED ({record['failure']})"
     print(f"{args.task} seed {args.seed}, {args.planner} on {args.robot}: {word}: "
           f"{record['n_actions']} actions, {record['total_time_s']:.2f} s "
-          f"(planning {record['planning_time_s']:.2f} s)")
+          f"(the robot waited {record['planning_time_s']:.2f} s for the planner, "
+          f"{100 * record['planning_time_s'] / max(record['total_time_s'], 1e-9):.0f}%; "
+          f"planning work {record.get('planning_compute_s', 0.0):.2f} s)")
     print(f"recorded to {record['mcap']}")
     if args.json:
         print(json.dumps(record))

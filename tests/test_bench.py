@@ -77,3 +77,19 @@ def test_workload_names_follow_the_documented_pattern() -> None:
     names = [w.name for w in bench.WORKLOADS]
     assert "tampc/push-low/first" in names and "tampc/push-low/warm" in names
     assert any(n.startswith("mpc/") for n in names) and any(n.startswith("uampc/") for n in names)
+
+
+def test_the_episode_workload_says_how_long_the_robot_waits(capsys) -> None:
+    assert main(["bench", "--workloads", "episode/tampc/push-high", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out.strip())
+    assert result["workloads"] == {}
+    modes = result["episodes"]["episode/tampc/push-high"]
+    ahead, scratch = modes["lookahead"], modes["scratch"]
+    for r in (ahead, scratch):
+        assert r["waiting_fraction"] == pytest.approx(r["planning_time_s"] / r["total_time_s"])
+        assert r["steps_per_decision"] > 0 and sum(r["repairs"].values()) == r["n_actions"]
+    # from scratch the robot waits for all the planning work; ahead, for part of it
+    assert scratch["planning_time_s"] == pytest.approx(scratch["planning_compute_s"])
+    assert ahead["planning_time_s"] < ahead["planning_compute_s"]
+    assert set(scratch["repairs"]) <= {"first", "scratch"}
+    assert "| episode/tampc/push-high | lookahead |" in bench.table(result)

@@ -77,3 +77,26 @@ def test_at_b0_the_planning_world_predicts_the_execution_world(cfg: PlannerConfi
 def test_unknown_planner_is_rejected(push_low_world: World, cfg: PlannerConfig) -> None:
     with pytest.raises(ValueError, match="unknown planner"):
         make_planner("rrt", push_low_world, cfg, 0.0, np.random.default_rng(0))
+
+
+def test_successive_halving_spends_the_samples_on_the_candidates_in_contention(
+        push_high_world: World, cfg: PlannerConfig) -> None:
+    x0 = push_high_world.get_state()
+    first = np.array([[0.0, v, 0.0, 0.0] for v in (0.05, 0.1, 0.2, 0.4, 0.8)])
+    rest = np.array([3.0, 2.0, 1.0, 0.0, 0.0])  # the values beyond the first action
+    plain = make_planner("tampc", push_high_world, cfg, 0.075, np.random.default_rng(0))
+    halving = make_planner("tampc", push_high_world, cfg.replace(q_halving=True), 0.075,
+                           np.random.default_rng(0), plain.rollouts)
+    s0 = plain.rollouts.steps_simulated
+    _, full, every = plain.evaluate_first_actions(x0, first, rest)
+    s1 = plain.rollouts.steps_simulated
+    mean, samples, eligible = halving.evaluate_first_actions(x0, first, rest)
+    s2 = plain.rollouts.steps_simulated
+    assert every.all() and full.shape == samples.shape and np.isfinite(samples).all()
+    # Q = 20: 5 each, then 3 candidates to 10, then 2 to 20: 60 outcomes instead of 100
+    assert (s2 - s1) == pytest.approx(0.6 * (s1 - s0))
+    assert eligible.sum() == 2
+    # the slow first actions carry the most cost beyond them: they drop out
+    assert not eligible[:2].any()
+    assert np.argmin(mean + rest) in np.flatnonzero(eligible)
+    plain.close()

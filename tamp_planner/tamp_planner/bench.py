@@ -12,6 +12,12 @@ simulated and the steps per second it achieved. Alongside, on the same model:
   1 thread      the same decision (same seed, so the same work) on one thread;
   serial loop   a Python `mj_step` loop over a sample of the decision's rows (the naive way).
 
+An episode workload (`episode/<planner>/<task>`) runs a whole in-process episode twice,
+with the next decision prepared during each action (`tamp_planner.lookahead`) and with
+every decision made from scratch: how much of its total time the robot waits for the
+planner (planning_time_s / total_time_s), the planning work, and the physics steps per
+decision. Those waits are wall-clock: they say how loaded the machine was.
+
 The measurements are paired. Repeat r decides from seed r: `tries` times in turn, it
 times the decision on every core, replays its calls bare and times the 1-thread
 decision, and keeps the least reading of each. A 2-core virtual machine's speed drifts
@@ -66,6 +72,46 @@ WORKLOADS = (
     Workload("uampc", "push-high"), Workload("mpc", "push-high"),
     Workload("tampc", "clutter"),
 )
+
+
+@dataclass(frozen=True)
+class EpisodeWorkload:
+    """A whole seeded in-process episode, with and without the lookahead."""
+
+    planner: str
+    task: str
+    b: float = 0.075
+    seed: int = 1
+
+    @property
+    def name(self) -> str:
+        """e.g. episode/tampc/push-high."""
+        return f"episode/{self.planner}/{self.task}"
+
+
+EPISODE_WORKLOADS = (EpisodeWorkload("tampc", "push-high"),
+                     EpisodeWorkload("tampc", "push-changing"),
+                     EpisodeWorkload("tampc", "clutter"))
+
+
+def run_episode_workload(w: EpisodeWorkload) -> dict:
+    """{"lookahead": figures, "scratch": figures} of one episode workload, each with
+    success, n_actions, total/planning/compute times (s), the waiting fraction and the
+    median physics steps per decision."""
+    from .episode import run_episode
+
+    out = {}
+    for mode, on in (("lookahead", True), ("scratch", False)):
+        scene = make_scene(w.task, w.seed)
+        cfg = task_of(scene).config(nthread=os.cpu_count() or 1, lookahead=on)
+        r = run_episode(scene, w.planner, w.b, w.seed, cfg)
+        out[mode] = {
+            "success": r.success, "n_actions": r.n_actions, "total_time_s": r.total_time_s,
+            "planning_time_s": r.planning_time_s, "planning_compute_s": r.planning_compute_s,
+            "waiting_fraction": r.planning_time_s / r.total_time_s,
+            "steps_per_decision": float(np.median(r.decision_steps)),
+            "repairs": {k: r.repairs.count(k) for k in sorted(set(r.repairs))}}
+    return out
 
 
 Call = tuple[np.ndarray, np.ndarray, int]
@@ -208,7 +254,19 @@ def run_bench(repeats: int = 7, names: list[str] | None = None,
         if progress:
             progress(w.name)
         out["workloads"][w.name] = run_workload(w, repeats, tries=tries)
+    out["episodes"] = {}
+    for e in EPISODE_WORKLOADS:
+        if names and e.name not in names:
+            continue
+        if progress:
+            progress(e.name)
+        out["episodes"][e.name] = run_episode_workload(e)
     return out
+
+
+def workload_names() -> list[str]:
+    """Every workload's name, decisions and episodes."""
+    return [w.name for w in WORKLOADS] + [e.name for e in EPISODE_WORKLOADS]
 
 
 def table(result: dict) -> str:
@@ -221,4 +279,14 @@ def table(result: dict) -> str:
             f"{r['steps']} | {r['steps_per_s']:,.0f} | {r['bare_rollout_steps_per_s']:,.0f} | "
             f"{r['efficiency']:.2f} | {r['speedup_vs_serial']:.1f}x | "
             f"{r['thread_scaling']:.2f}x | {r['peak_rss_mb']:.0f} |")
+    if result.get("episodes"):
+        lines += ["", "| episode | mode | success | actions | total (s) | robot waits (s) | "
+                  "waiting | planning work (s) | steps/decision |", "|" + "---|" * 9]
+        for name, modes in result["episodes"].items():
+            for mode, r in modes.items():
+                lines.append(
+                    f"| {name} | {mode} | {r['success']} | {r['n_actions']} | "
+                    f"{r['total_time_s']:.2f} | {r['planning_time_s']:.2f} | "
+                    f"{100 * r['waiting_fraction']:.0f}% | {r['planning_compute_s']:.2f} | "
+                    f"{r['steps_per_decision']:,.0f} |")
     return "\n".join(lines)

@@ -62,6 +62,23 @@ def _reality(text: str):
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+def _setting(text: str) -> tuple[str, object]:
+    """NAME=VALUE, a planner setting by its flat name (`PlannerConfig`), checked."""
+    import yaml
+
+    from .config import config_from_overrides
+
+    name, sep, value = text.partition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"must be NAME=VALUE, got {text!r}")
+    try:
+        parsed = yaml.safe_load(value)
+        config_from_overrides({name: parsed})
+    except (yaml.YAMLError, ValueError, TypeError) as exc:
+        raise argparse.ArgumentTypeError(str(exc).replace("\n", " ")) from None
+    return name, parsed
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="tamp", description="Task-adaptive pushing: planning core commands.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -81,6 +98,9 @@ def _parser() -> argparse.ArgumentParser:
     ep.add_argument("--scene", metavar="FILE", help="a YAML scene instead of the generated one")
     ep.add_argument("--time-limit", type=float, default=TIME_LIMIT_S, metavar="S",
                     help="fail with 'timeout' after S s of planning plus execution (default 180)")
+    ep.add_argument("--set", type=_setting, action="append", default=[], metavar="NAME=VALUE",
+                    help="a planner setting on top of the task's (repeatable): q_samples=10,"
+                         " lookahead=false, physics.noise_period=0.1, ...")
     ep.add_argument("--json", action="store_true", help="print one JSON object on one line")
     ep.add_argument("--progress", action="store_true", help="print each action as it runs")
     ep.add_argument("--render", metavar="DIR",
@@ -99,6 +119,9 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--realities", default="exact", type=_realities, metavar="R,...",
                     help="execution-world realities (presets exact, mild, lab or YAML "
                          "files), a sweep axis (default exact)")
+    sw.add_argument("--set", type=_setting, action="append", default=[], metavar="NAME=VALUE",
+                    help="a planner setting for every episode (repeatable; one --out per "
+                         "setting: the records say it, their keys do not)")
     sw.add_argument("--out", required=True, metavar="DIR")
     sw.add_argument("--workers", type=int, default=None,
                     help="episodes at once on this machine (each gets cores/N threads; "
@@ -142,7 +165,7 @@ def _bench(args: argparse.Namespace) -> int:
         if getattr(args, flag) < 1:
             print(f"tamp: error: --{flag} must be >= 1", file=sys.stderr)
             return 2
-    known = {w.name for w in bench.WORKLOADS}
+    known = set(bench.workload_names())
     unknown = [n for n in args.workloads or [] if n not in known]
     if unknown:
         print(f"tamp: error: unknown workload {unknown[0]!r}; known: {', '.join(sorted(known))}",
@@ -204,7 +227,7 @@ def _sweep(args: argparse.Namespace) -> int:
         return 2
     out = Path(args.out)
     jobs = study.grid(args.tasks, args.planners, args.levels, args.scenes, args.first_seed,
-                      args.realities)
+                      args.realities, tuple(args.set))
     done = len(jobs) - len({j.key for j in jobs} - {study._key(r) for r in
                                                      study.load_results(out / "results.jsonl")})
     bar = tqdm(total=len(jobs), initial=done, unit="episode", dynamic_ncols=True)
@@ -324,7 +347,12 @@ def _episode(args: argparse.Namespace) -> int:
         if problem := video_problem(args.video):
             print(f"tamp: error: --video {args.video}: {problem}", file=sys.stderr)
             return 2
-    result = run_episode(scene, args.planner, args.uncertainty, args.seed, task_of(scene).config(),
+    try:
+        cfg = task_of(scene).config(**dict(args.set))
+    except (ValueError, TypeError) as exc:
+        print(f"tamp: error: --set: {exc}", file=sys.stderr)
+        return 2
+    result = run_episode(scene, args.planner, args.uncertainty, args.seed, cfg,
                          time_limit_s=args.time_limit, on_action=on_action,
                          reality=args.reality,
                          on_step=(lambda x: frames.append((float(x[0]), x))) if args.video

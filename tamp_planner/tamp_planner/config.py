@@ -143,6 +143,9 @@ class PlannerConfig:
     #: push that throws the object off 1 time in 10 often went unseen; on push-high seeds 0-9
     #: TAMPC succeeded 10/10 (medium) and 9/10 (high) with Q = 20, against 8/10 and 8/10.
     q_samples: int = 20
+    #: Successive halving over the Q samples (`TAMPC.evaluate_first_actions`): Q/4 each,
+    #: then the better half twice as many, until the survivors have Q. tuned: README.
+    q_halving: bool = False
     #: I_max, optimizer iterations (Alg. 3). chosen: enough to fix the straight line's aim.
     i_max: int = 6
     #: C_thresh: stop optimizing once the avoidable cost (total minus n*k_act) is below this.
@@ -172,6 +175,14 @@ class PlannerConfig:
     max_finger_speed: float = 0.1
     #: Physics threads for batched rollouts; None = every core. chosen.
     nthread: int | None = None
+    #: Decide during the previous action (`tamp_planner.lookahead`): prepare decision k+1
+    #: from the resting state the planning world predicts for action k, then keep it when
+    #: the observation is within lookahead_keep_m (m) of the prediction, re-evaluate its
+    #: candidates' first actions within lookahead_replan_m, and re-plan beyond. False:
+    #: every decision from scratch once the objects rest. tuned: see the README.
+    lookahead: bool = True
+    lookahead_keep_m: float = 0.002
+    lookahead_replan_m: float = 0.02
     weights: CostWeights = field(default_factory=CostWeights)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
 
@@ -190,6 +201,8 @@ class PlannerConfig:
             "mpc_speed": self.mpc_speed > 0,
             "mpc_horizon": self.mpc_horizon >= 1,
             "max_linear_speed": self.max_linear_speed > 0,
+            "lookahead_keep_m": self.lookahead_keep_m >= 0,
+            "lookahead_replan_m": self.lookahead_replan_m >= self.lookahead_keep_m,
             "physics.noise_reach": self.physics.noise_reach is None or self.physics.noise_reach > 0,
             "physics.timestep": self.physics.timestep > 0,
             "physics.noise_period": self.physics.noise_period > 0,

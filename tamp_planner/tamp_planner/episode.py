@@ -23,6 +23,7 @@ from typing import Protocol
 import numpy as np
 
 from .config import TIME_LIMIT_S, PlannerConfig
+from .lookahead import Lookahead
 from .planners import Decision, Planner, make_planner
 from .reality import Cell, Reality, draw
 from .rollout import Rollouts, per_step
@@ -52,11 +53,21 @@ class EpisodeResult:
     total_time_s: float
     planning_time_s: float
     execution_time_s: float
+    #: per decision: the time (s) the robot waited for it (their sum is planning_time_s)
     decision_times_s: list[float] = field(default_factory=list)
     final_goal_distance_m: float = 0.0
     scene: str = ""
     dropped_objects: list[str] = field(default_factory=list)  #: names, when failure is dropped
     reality: str = "exact"  #: the execution world's reality (`tamp_planner.reality`)
+    #: all planning work (s), also what was hidden behind execution (`tamp_planner.lookahead`)
+    planning_compute_s: float = 0.0
+    #: per decision: its planning work (s), its physics steps, its repair (kept,
+    #: re-evaluated, re-planned; first; scratch with the pipeline off) and the prediction
+    #: error (m) that chose the repair (None where nothing was predicted)
+    decision_compute_s: list[float] = field(default_factory=list)
+    decision_steps: list[int] = field(default_factory=list)
+    repairs: list[str] = field(default_factory=list)
+    prediction_errors_m: list[float | None] = field(default_factory=list)
 
     def to_dict(self) -> dict:
         """Plain dict for JSON."""
@@ -86,6 +97,10 @@ class Execution(Protocol):
 
     def observe(self) -> Observation:
         """The current (resting) observation."""
+
+    #: True where actions take real time, during which the planner may work (over ROS);
+    #: False where the execution is itself simulated in this process
+    realtime: bool
 
     def execute(self, action: np.ndarray) -> float:
         """Run one action (NU,) for dt, then let things settle; returns the time (s)."""
@@ -151,9 +166,24 @@ class Progress:
     """The running totals of an episode (s)."""
 
     speeds: list[float] = field(default_factory=list)
-    decisions: list[float] = field(default_factory=list)
+    decisions: list[float] = field(default_factory=list)  #: the waits (s)
+    compute: list[float] = field(default_factory=list)
+    steps: list[int] = field(default_factory=list)
+    repairs: list[str] = field(default_factory=list)
+    errors: list[float | None] = field(default_factory=list)
     planning_s: float = 0.0
     execution_s: float = 0.0
+
+    def add(self, decision: Decision) -> None:
+        """Count a decision annotated by `tamp_planner.lookahead`."""
+        info = decision.info
+        self.planning_s += info["wait_s"]
+        self.decisions.append(info["wait_s"])
+        self.compute.append(info["compute_s"])
+        self.steps.append(info["steps"])
+        self.repairs.append(info["repair"])
+        error = info["prediction_error_m"]
+        self.errors.append(None if error is None else round(error, 5))
 
     @property
     def total_s(self) -> float:
@@ -205,7 +235,8 @@ def run_loop(world: World, policy: Planner, execution: Execution, cfg: PlannerCo
              on_decision: Callable[[Decision, Observation, Progress], None] | None = None,
              on_action: Callable[[int, Decision, np.ndarray], None] | None = None,
              ) -> EpisodeResult:
-    """The episode: observe, judge, decide, execute, until an outcome.
+    """The episode: observe, judge, decide, execute, until an outcome. Each next decision
+    is prepared during the action before it and repaired on arrival (`Lookahead`).
 
     world: the planner's world (judging uses its geometry); on_decision(decision, obs,
     progress) runs after each decision, before its execution; on_action(i, decision,
@@ -215,20 +246,24 @@ def run_loop(world: World, policy: Planner, execution: Execution, cfg: PlannerCo
     progress = Progress()
     execution.begin()
     obs = execution.observe()
-    while True:
-        outcome, obs = _step(task, world, cfg, execution, obs, progress, time_limit_s)
-        if outcome is not None:
-            break
-        decision = policy.decide(obs.state)
-        progress.planning_s += decision.decision_time_s
-        progress.decisions.append(decision.decision_time_s)
-        if on_decision is not None:
-            on_decision(decision, obs, progress)
-        progress.execution_s += execution.execute(decision.action)
-        progress.speeds.append(decision.speed)
-        obs = execution.observe()
-        if on_action is not None:
-            on_action(len(progress.speeds), decision, obs.state)
+    executed_s: float | None = None  # the last action's time (s); None before the first
+    with Lookahead.of(policy, execution.realtime) as pipeline:
+        while True:
+            outcome, obs = _step(task, world, cfg, execution, obs, progress, time_limit_s)
+            if outcome is not None:
+                break
+            decision = (pipeline.first(obs.state) if executed_s is None
+                        else pipeline.finish(obs.state, executed_s))
+            progress.add(decision)
+            if on_decision is not None:
+                on_decision(decision, obs, progress)
+            pipeline.start(obs.state, decision.action)
+            executed_s = execution.execute(decision.action)
+            progress.execution_s += executed_s
+            progress.speeds.append(decision.speed)
+            obs = execution.observe()
+            if on_action is not None:
+                on_action(len(progress.speeds), decision, obs.state)
     return EpisodeResult(
         task=names.task, planner=names.planner, uncertainty_b=names.uncertainty_b,
         seed=names.seed, success=outcome == "success",
@@ -238,6 +273,9 @@ def run_loop(world: World, policy: Planner, execution: Execution, cfg: PlannerCo
         decision_times_s=progress.decisions,
         final_goal_distance_m=task.goal_distance(world, obs.state), scene=names.scene,
         dropped_objects=dropped_objects(world, obs.state, obs.heights), reality=names.reality,
+        planning_compute_s=float(sum(progress.compute)), decision_compute_s=progress.compute,
+        decision_steps=progress.steps, repairs=progress.repairs,
+        prediction_errors_m=progress.errors,
     )
 
 
@@ -251,6 +289,7 @@ class Executor:
     on_step(state): called with every STEP_REPORT_S of simulated states (for a video)."""
 
     STEP_REPORT_S = 0.04  #: s of simulated time between the states given to on_step
+    realtime = False  #: simulated here: planning is charged beside it (`lookahead`)
 
     def __init__(self, scene: Scene, cfg: PlannerConfig, b: float,
                  rng: np.random.Generator, cell: Cell | None = None,

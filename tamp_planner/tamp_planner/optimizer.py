@@ -101,6 +101,14 @@ class TrajectoryOptimizer:
         """Cost the optimizer can still remove: Sum(C) minus the fixed n*k_act."""
         return totals - lengths * self.cfg.weights.k_act
 
+    def reevaluate(self, x0: np.ndarray, opt: Optimized) -> Optimized:
+        """Optimized candidates judged again, unchanged, from another start state x0
+        (nstate,): their deterministic trajectories, costs and values from there."""
+        costs, bounds, settled = self.evaluate(x0, opt.controls, opt.lengths)
+        values = np.flip(np.cumsum(np.flip(costs.per_action, axis=1), axis=1), axis=1)
+        return Optimized(opt.controls, opt.lengths, costs.per_action, values, bounds, settled,
+                         opt.iterations, costs.terms)
+
     def optimize(self, x0: np.ndarray, sequences: list[np.ndarray],
                  rng: np.random.Generator) -> Optimized:
         """Optimize N candidate sequences from state x0 (nstate,)."""

@@ -76,6 +76,28 @@ class Planner:
     def _decide(self, state: np.ndarray) -> Decision:
         raise NotImplementedError
 
+    def predict(self, state: np.ndarray, action: np.ndarray) -> np.ndarray:
+        """The state (nstate,) the planning world predicts, deterministically, once `action`
+        (NU,) has run for dt from `state` (nstate,) and the objects have settled t_rest."""
+        cfg = self.cfg
+        _, settled = self.rollouts.sequences(np.asarray(state, dtype=float),
+                                             np.asarray(action, dtype=float)[None, None],
+                                             np.ones(1, dtype=int), cfg.steps_per_action,
+                                             cfg.settle_steps)
+        return settled[0]
+
+    def reevaluate(self, decision: Decision, state: np.ndarray) -> Decision:
+        """A decision prepared from a predicted state, chosen again from the observed state
+        (nstate,). Here: the same decision (one candidate, no sampled evaluation: MPC)."""
+        return decision
+
+    def replan(self, decision: Decision, state: np.ndarray) -> Decision:
+        """A full decision from the observed state (nstate,), warm-started with the plan of
+        a decision prepared from a predicted state."""
+        opt, c = decision.candidates, decision.chosen
+        self._warm = opt.controls[c, : opt.lengths[c]].copy()
+        return self.decide(state)
+
 
 class TAMPC(Planner):
     """Task-adaptive MPC: Alg. 1 with candidates from n_min to n_max actions."""
@@ -91,30 +113,74 @@ class TAMPC(Planner):
                                      ) if cfg.n_candidates > int(warm) else []
         return ([self._warm] if warm else []) + fresh
 
-    def evaluate_first_actions(self, state: np.ndarray, first: np.ndarray
-                               ) -> tuple[np.ndarray, np.ndarray]:
+    def evaluate_first_actions(self, state: np.ndarray, first: np.ndarray,
+                               rest: np.ndarray | None = None
+                               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Alg. 1 lines 4-9 for N first actions (N, NU): Q stochastic next states each,
-        judged after dt + t_rest. Returns (mean running cost (N,), samples (N, Q, nstate))."""
+        judged after dt + t_rest. Returns (mean running cost (N,), samples (N, Q, nstate),
+        which may be chosen (N,) bool).
+
+        With `q_halving`, successive halving: Q/4 samples each first, then the better half
+        (by mean cost plus `rest` (N,), their values beyond) gets twice as many, until the
+        survivors have Q. An eliminated candidate's mean is over its fewer samples (its
+        samples repeat them to fill Q), and it may not be chosen."""
+        cfg, n = self.cfg, len(first)
+        if not cfg.q_halving or n == 1:
+            costs, samples = self._sample_first(state, first, cfg.q_samples)
+            return costs.mean(axis=1), samples, np.ones(n, dtype=bool)
+        sums, counts = np.zeros(n), np.zeros(n, dtype=int)
+        samples = np.empty((n, cfg.q_samples, len(state)))
+        alive, target = np.arange(n), max(1, cfg.q_samples // 4)
+        rest = np.zeros(n) if rest is None else np.asarray(rest)
+        while True:
+            k = target - counts[alive[0]]
+            costs, drawn = self._sample_first(state, first[alive], k)
+            samples[alive, counts[alive[0]]: target] = drawn
+            sums[alive] += costs.sum(axis=1)
+            counts[alive] = target
+            if target >= cfg.q_samples or len(alive) == 1:
+                break
+            order = np.argsort(sums[alive] / target + rest[alive], kind="stable")
+            alive = alive[order[: (len(alive) + 1) // 2]]
+            target = min(cfg.q_samples, 2 * target)
+        mean = sums / counts
+        for i in np.flatnonzero(counts < cfg.q_samples):
+            samples[i] = np.resize(samples[i, : counts[i]], samples[i].shape)
+        return mean, samples, np.isin(np.arange(n), alive)
+
+    def _sample_first(self, state: np.ndarray, first: np.ndarray, q: int
+                      ) -> tuple[np.ndarray, np.ndarray]:
+        """q stochastic outcomes of each of the first actions (M, NU) after dt + t_rest:
+        running costs (M, q) and settled states (M, q, nstate)."""
         cfg = self.cfg
-        q = cfg.q_samples
         controls = np.repeat(first, q, axis=0)[:, None, :]
         ones = np.ones(len(controls), dtype=int)
         bounds, settled = self.rollouts.sequences(state, controls, ones, cfg.steps_per_action,
                                                   cfg.settle_steps, self.b, self.rng)
         costs = trajectory_costs(self.world, bounds, ones, cfg.weights, settled,
                                  with_terminal=False)
-        mean = costs.total.reshape(len(first), q).mean(axis=1)
-        return mean, settled.reshape(len(first), q, -1)
+        return costs.total.reshape(len(first), q), settled.reshape(len(first), q, -1)
 
     def _decide(self, state: np.ndarray) -> Decision:
-        opt = self.optimizer.optimize(state, self._candidates(state), self.rng)
+        return self._choose(state, self.optimizer.optimize(state, self._candidates(state),
+                                                           self.rng))
+
+    def _choose(self, state: np.ndarray, opt: Optimized) -> Decision:
+        """Alg. 1 lines 4-10: the optimized candidates' first actions judged from `state`
+        with the Q samples; the best one, and the rest of its sequence as the warm start."""
         first = opt.controls[:, 0]
-        running, samples = self.evaluate_first_actions(state, first)
+        running, samples, eligible = self.evaluate_first_actions(state, first, opt.values[:, 0])
         values = running + opt.values[:, 0]
-        chosen = int(np.argmin(values))
+        chosen = int(np.argmin(np.where(eligible, values, np.inf)))
         self._warm = opt.controls[chosen, 1: opt.lengths[chosen]].copy()
         return Decision(first[chosen].copy(), values, chosen, opt, samples, 0.0,
                         {"iterations": opt.iterations, "n_actions": opt.lengths.tolist()})
+
+    def reevaluate(self, decision: Decision, state: np.ndarray) -> Decision:
+        """The prepared candidates judged again from the observed state: their whole
+        sequences deterministically (the values), their first actions with the Q samples."""
+        state = np.asarray(state, dtype=float)
+        return self._choose(state, self.optimizer.reevaluate(state, decision.candidates))
 
 
 class UAMPC(TAMPC):

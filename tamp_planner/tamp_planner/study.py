@@ -51,6 +51,8 @@ class Job:
     level: str
     seed: int
     reality: str = "exact"  #: a preset name or a reality file
+    #: planner settings on top of the task's ((flat name, value), ...), `tamp sweep --set`
+    settings: tuple[tuple[str, object], ...] = ()
 
     @property
     def key(self) -> tuple[str, str, str, int, str]:
@@ -65,10 +67,11 @@ def config_hash(cfg: PlannerConfig) -> str:
 
 
 def grid(tasks: Iterable[str], planners: Iterable[str], levels: Iterable[str],
-         scenes: int, first_seed: int = 0, realities: Iterable[str] = ("exact",)) -> list[Job]:
+         scenes: int, first_seed: int = 0, realities: Iterable[str] = ("exact",),
+         settings: tuple[tuple[str, object], ...] = ()) -> list[Job]:
     """Every (task, level, planner, reality, seed) combination, seeds first_seed..
-    first_seed+scenes-1."""
-    return [Job(t, p, lv, s, r) for t in tasks for lv in levels for p in planners
+    first_seed+scenes-1, each with the planner `settings` on top of its task's."""
+    return [Job(t, p, lv, s, r, settings) for t in tasks for lv in levels for p in planners
             for r in realities for s in range(first_seed, first_seed + scenes)]
 
 
@@ -78,7 +81,7 @@ def run_job(job: Job, nthread: int | None = None,
     `tamp episode --json` field plus the level, the scene seed and the configuration hash.
     If `states` is a list, the state (nstate,) after each action is appended to it."""
     scene = make_scene(job.task, job.seed)
-    cfg = task_of(scene).config(nthread=nthread)
+    cfg = task_of(scene).config(**{**dict(job.settings), "nthread": nthread})
 
     def on_action(_i: int, _decision: object, state: np.ndarray) -> None:
         if states is not None:
@@ -88,7 +91,8 @@ def run_job(job: Job, nthread: int | None = None,
                          on_action=on_action, reality=load_reality(job.reality))
     record = result.to_dict()
     record.update(level=job.level, scene_seed=job.seed, config_hash=config_hash(cfg),
-                  reality=job.reality, seeds=kind(job.seed))
+                  reality=job.reality, seeds=kind(job.seed),
+                  settings=dict(job.settings))
     return record
 
 

@@ -34,6 +34,8 @@ class TopicExecution:
     node streams; finger(): the last finger opening heard (m); say(reason): the status
     line; warn(text): the node's log."""
 
+    realtime = True  #: actions take real time: the next decision is prepared meanwhile
+
     def __init__(self, world: World, cfg: PlannerConfig, observer: Observer,
                  now: Callable[[], float], command: Callable[[np.ndarray], None],
                  finger: Callable[[], float], say: Callable[[str], None],

@@ -202,10 +202,13 @@ class PlannerNode(Node):
     def _on_decision(self, decision: Decision, obs: Observation, progress: Progress) -> None:
         self.plan_pub.publish(plan_markers(self.world, obs.state, decision, self.cfg,
                                            self.get_clock().now().to_msg()))
+        info = decision.info  # the pipeline's figures (`tamp_planner.lookahead`)
         self._set_status(state="running", reason="", chosen_speed=decision.speed,
-                         decision_time_s=decision.decision_time_s,
-                         n_actions=len(progress.decisions), planning_time_s=progress.planning_s,
-                         elapsed_s=progress.total_s)
+                         decision_time_s=decision.decision_time_s, wait_s=info["wait_s"],
+                         repair=info["repair"], prediction_error_m=info["prediction_error_m"],
+                         steps=info["steps"], n_actions=len(progress.decisions),
+                         planning_time_s=progress.planning_s,
+                         planning_compute_s=sum(progress.compute), elapsed_s=progress.total_s)
 
     # --- the episode -----------------------------------------------------------------------
     def _run(self) -> None:

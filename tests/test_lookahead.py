@@ -1,0 +1,134 @@
+"""Decide during the previous action (`tamp_planner.lookahead`): prediction, repair, charge."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from tamp_planner.episode import Executor, Names, run_episode, run_loop
+from tamp_planner.lookahead import (
+    FIRST,
+    KEPT,
+    REEVALUATED,
+    REPLANNED,
+    SCRATCH,
+    Lookahead,
+    prediction_error,
+)
+from tamp_planner.planners import make_planner
+from tamp_planner.streams import episode_streams
+from tamp_planner.task import task_of
+from tamp_planner.tasks import make_scene
+from tamp_planner.world import World
+
+
+def test_prediction_error_is_the_worst_body_with_yaw_at_the_fingertips(push_high_world) -> None:
+    w = push_high_world
+    x0 = w.get_state()
+    assert prediction_error(w, x0, x0) == 0.0
+    pose = w.object_poses(x0)[0]
+    moved = w.with_poses(x0, objects=[pose + [0.01, 0.0, 0.0]])
+    assert prediction_error(w, x0, moved) == pytest.approx(0.01, abs=1e-9)
+    turned = w.with_poses(x0, objects=[pose + [0.0, 0.0, 0.2]])
+    assert prediction_error(w, x0, turned) == pytest.approx(0.2 * w.physics.noise_yaw_radius,
+                                                            rel=1e-6)
+    g = w.gripper_pose(x0)
+    shifted = w.with_poses(x0, gripper=[g[0], g[1] + 0.03, g[2], g[3]])
+    assert prediction_error(w, x0, shifted) == pytest.approx(0.03, abs=1e-9)
+    # yaw wraps: -pi and pi are the same heading
+    a = w.with_poses(x0, objects=[[pose[0], pose[1], np.pi - 1e-4]])
+    b = w.with_poses(x0, objects=[[pose[0], pose[1], -np.pi + 1e-4]])
+    assert prediction_error(w, a, b) < 1e-3
+
+
+def test_the_prediction_is_the_planning_worlds_resting_state(push_high_world, cfg) -> None:
+    planner = make_planner("tampc", push_high_world, cfg.replace(nthread=1), 0.0,
+                           np.random.default_rng(0))
+    x0 = push_high_world.get_state()
+    action = np.array([0.0, 0.1, 0.0, 0.0])
+    predicted = planner.predict(x0, action)
+    g0, g1 = push_high_world.gripper_pose(x0), push_high_world.gripper_pose(predicted)
+    assert g1[1] - g0[1] == pytest.approx(0.1 * cfg.dt, abs=0.01)  # moved dt at 0.1 m/s
+    assert np.array_equal(predicted, planner.predict(x0, action))  # deterministic
+    planner.close()
+
+
+def _episode(cfg, b: float, planner: str = "tampc", seed: int = 1):
+    return run_episode(make_scene("push-high", seed), planner, b, seed, cfg)
+
+
+def test_in_a_deterministic_world_every_prepared_decision_is_kept() -> None:
+    cfg = task_of(make_scene("push-high", 1)).config(nthread=1)
+    r = _episode(cfg, 0.0, "mpc")  # many slow actions
+    assert r.n_actions >= 5
+    assert r.repairs[0] == FIRST and r.prediction_errors_m[0] is None
+    assert set(r.repairs[1:]) == {KEPT}, (r.repairs, r.prediction_errors_m)
+    assert max(r.prediction_errors_m[1:]) <= cfg.lookahead_keep_m
+    # the robot waited for the first decision only: the rest was hidden behind execution
+    assert r.decision_times_s[0] == r.decision_compute_s[0]
+    assert sum(r.decision_times_s[1:]) < 0.2 * sum(r.decision_compute_s[1:])
+    assert r.planning_time_s == pytest.approx(sum(r.decision_times_s))
+    assert r.planning_compute_s == pytest.approx(sum(r.decision_compute_s))
+    assert len(r.decision_steps) == r.n_actions and min(r.decision_steps) > 0
+
+
+def test_under_noise_the_repair_follows_the_prediction_error() -> None:
+    cfg = task_of(make_scene("push-high", 1)).config(nthread=1)
+    r = _episode(cfg, 0.075)
+    for kind, err in zip(r.repairs[1:], r.prediction_errors_m[1:], strict=True):
+        want = (KEPT if err <= cfg.lookahead_keep_m else
+                REEVALUATED if err <= cfg.lookahead_replan_m else REPLANNED)
+        assert kind == want, (r.repairs, r.prediction_errors_m)
+    # always re-planning is the pipeline's worst case: every repair waits a full decision
+    worst = _episode(cfg.replace(lookahead_keep_m=0.0, lookahead_replan_m=0.0), 0.075)
+    assert set(worst.repairs[1:]) == {REPLANNED}
+
+
+def test_with_the_pipeline_off_the_robot_waits_for_every_decision() -> None:
+    cfg = task_of(make_scene("push-high", 1)).config(nthread=1, lookahead=False)
+    r = _episode(cfg, 0.075)
+    assert r.repairs == [FIRST] + [SCRATCH] * (r.n_actions - 1)
+    assert r.decision_times_s == r.decision_compute_s
+    assert r.planning_time_s == pytest.approx(r.planning_compute_s)
+
+
+class _RealTime(Executor):
+    """The in-process world run at the pace of the wall clock, as a cell would be."""
+
+    realtime = True
+
+    def execute(self, action: np.ndarray) -> float:
+        t0 = time.perf_counter()
+        simulated = super().execute(action)
+        time.sleep(max(0.0, simulated - (time.perf_counter() - t0)))
+        return simulated
+
+
+def test_over_real_time_the_next_decision_is_prepared_while_the_action_runs() -> None:
+    scene = make_scene("push-high", 1)
+    cfg = task_of(scene).config(nthread=1)
+    streams = episode_streams(1)
+    world = World(scene, cfg.physics)
+    planner = make_planner("tampc", world, cfg, 0.075, streams.planner)
+    execution = _RealTime(scene, cfg, 0.075, streams.execution)
+    try:
+        r = run_loop(world, planner, execution, cfg, Names.of(scene, "tampc", 0.075, 1))
+    finally:
+        planner.close()
+        execution.close()
+    assert r.n_actions >= 2
+    # each wait is the wall time from the observation to the decision: the preparation
+    # ran beside the (0.9 s) action, so only what was left of it is waited for
+    hidden = [c - w for c, w in zip(r.decision_compute_s[1:], r.decision_times_s[1:],
+                                    strict=True)]
+    assert min(hidden) > 0, (r.decision_compute_s, r.decision_times_s)
+
+
+def test_a_pipeline_needs_a_start_before_a_finish(push_high_world, cfg) -> None:
+    planner = make_planner("mpc", push_high_world, cfg.replace(nthread=1), 0.0,
+                           np.random.default_rng(0))
+    with Lookahead(planner, 0.0, 0.0, realtime=True) as pipe, pytest.raises(RuntimeError):
+        pipe.finish(push_high_world.get_state(), 1.0)
+    planner.close()
