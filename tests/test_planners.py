@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -44,16 +46,25 @@ def test_tampc_reuses_the_rest_of_the_winner(push_high_world: World, cfg: Planne
     planner.close()
 
 
-def test_mpc_is_quasi_static_and_warm_started(push_low_world: World, cfg: PlannerConfig) -> None:
+def test_mpc_is_quasi_static_reaches_the_goal_and_is_warm_started(push_low_world: World,
+                                                                  cfg: PlannerConfig) -> None:
     planner = make_planner("mpc", push_low_world, cfg, 0.075, np.random.default_rng(0))
     x0 = push_low_world.get_state()
+    waypoints, _ = planner.task.path(push_low_world, x0)
+    length = float(np.linalg.norm(np.diff(waypoints, axis=0), axis=1).sum())
+    reach = math.ceil(length / (cfg.mpc_speed * cfg.dt))  # the horizon covers the path
     d = planner.decide(x0)
-    assert d.candidates.lengths.tolist() == [cfg.mpc_horizon]
+    assert cfg.mpc_horizon == 0 and d.candidates.lengths.tolist() == [reach]
+    assert reach * cfg.mpc_speed * cfg.dt >= length > 0.2
     assert d.samples.shape[1] == 0  # no evaluation under uncertainty
     assert d.speed < 3 * cfg.mpc_speed
     d2 = planner.decide(x0)  # warm start: previous rest plus a repeat of its last action
-    assert d2.candidates.lengths.tolist() == [cfg.mpc_horizon]
+    assert d2.candidates.lengths.tolist() == [reach]
+    capped = make_planner("mpc", push_low_world, cfg.replace(mpc_horizon=10), 0.075,
+                          np.random.default_rng(0))
+    assert capped.decide(x0).candidates.lengths.tolist() == [10]  # a fixed count: at most
     planner.close()
+    capped.close()
 
 
 def test_at_b0_the_planning_world_predicts_the_execution_world(cfg: PlannerConfig) -> None:

@@ -238,12 +238,13 @@ def get_action_sequences(world: World, state: np.ndarray, n_min: int, n_max: int
 
 def quasi_static_sequence(world: World, state: np.ndarray, speed: float, horizon: int,
                           dt: float, path: Path) -> np.ndarray:
-    """MPC's initial sequence (Sec. 7): the task's path at the quasi-static speed, at most
-    `horizon` actions; fewer (and a little slower) when the path is shorter."""
+    """MPC's initial sequence (Sec. 7): the task's path at the quasi-static speed, in as
+    many actions as cover it (horizon 0), or at most `horizon` actions; a little slower
+    than `speed` where the path does not divide into whole actions."""
     waypoints, facing = path
     length = float(np.linalg.norm(np.diff(waypoints, axis=0), axis=1).sum())
     n_full = max(1, math.ceil(length / (speed * dt)))
-    n = int(min(horizon, n_full))
+    n = n_full if horizon == 0 else int(min(horizon, n_full))
     u = np.zeros((n, NU))
     u[:, :2] = along_path(waypoints, n, dt, speed)
     u[:, 2] = _yaw_rate(world, state, facing, n_full * dt)

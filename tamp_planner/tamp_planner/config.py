@@ -165,10 +165,15 @@ class PlannerConfig:
     #: the hand and the episode closes it for the grasp; the approach cost does not depend on
     #: the fingers, so sampling them (0.02 m/s was tried) only let them drift shut.
     nu_finger: float = 0.0
-    #: MPC's quasi-static pushing speed (m/s) and its horizon in actions (Sec. 7). chosen:
-    #: 3 cm/s keeps an object of the footnote's range within the quasi-static regime.
+    #: MPC's quasi-static pushing speed (m/s) (Sec. 7). chosen: 3 cm/s keeps an object of
+    #: the footnote's range within the quasi-static regime.
     mpc_speed: float = 0.03
-    mpc_horizon: int = 10
+    #: MPC's horizon in actions. 0 (the default): derived at every decision, enough actions
+    #: to cover the task's path from where it stands at mpc_speed (path length / (mpc_speed
+    #: x dt)), as the paper's MPC plans to the goal. n >= 1: at most n (a fixed count of 10,
+    #: 0.15 m, fell short of the 0.30-0.37 m pushes, and its terminal cost then drove the
+    #: optimizer to speed up).
+    mpc_horizon: int = 0
     #: Command limits of the planar gripper (m/s, rad/s, m/s). chosen: UR5 tool speeds.
     max_linear_speed: float = 1.0
     max_yaw_rate: float = 1.5
@@ -199,7 +204,7 @@ class PlannerConfig:
             "update": self.update in ("greedy", "mppi"),
             "mppi_lambda": self.mppi_lambda > 0,
             "mpc_speed": self.mpc_speed > 0,
-            "mpc_horizon": self.mpc_horizon >= 1,
+            "mpc_horizon": self.mpc_horizon >= 0,
             "max_linear_speed": self.max_linear_speed > 0,
             "lookahead_keep_m": self.lookahead_keep_m >= 0,
             "lookahead_replan_m": self.lookahead_replan_m >= self.lookahead_keep_m,
