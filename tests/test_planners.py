@@ -95,7 +95,8 @@ def test_successive_halving_spends_the_samples_on_the_candidates_in_contention(
     x0 = push_high_world.get_state()
     first = np.array([[0.0, v, 0.0, 0.0] for v in (0.05, 0.1, 0.2, 0.4, 0.8)])
     rest = np.array([3.0, 2.0, 1.0, 0.0, 0.0])  # the values beyond the first action
-    plain = make_planner("tampc", push_high_world, cfg, 0.075, np.random.default_rng(0))
+    plain = make_planner("tampc", push_high_world, cfg.replace(q_halving=False), 0.075,
+                         np.random.default_rng(0))
     halving = make_planner("tampc", push_high_world, cfg.replace(q_halving=True), 0.075,
                            np.random.default_rng(0), plain.rollouts)
     s0 = plain.rollouts.steps_simulated

@@ -312,8 +312,10 @@ def test_velocity_command_arrives_as_speedl_in_the_base_frame(procs, probe_on, f
     x, y, yaw = pose_msg_to_planar(probe.messages(TOOL_POSE)[-1][1])
     assert np.allclose([x, y, yaw], scene.gripper.pose, atol=1e-6), (x, y, yaw)
     t0 = time.monotonic()
-    stream(probe, (0.1, 0.05, 0.3), 1.0)
-    cmds = [e for e in ur.events_of("command", t0) if e.data[0] == SPEEDL]
+    last = stream(probe, (0.1, 0.05, 0.3), 1.0)
+    # the speedLs while the stream was live: once it ends, the watchdog brakes (and a test
+    # thread starved under load may read the events only after that)
+    cmds = [e for e in ur.events_of("command", t0) if e.data[0] == SPEEDL and e.t <= last]
     period = np.median(np.diff([e.t for e in cmds]))
     assert 0.006 < period < 0.010, period  # the controller's 125 Hz, not the topic's 50 Hz
     xd = np.array(cmds[-1].data[1][:6])

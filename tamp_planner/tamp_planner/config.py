@@ -144,8 +144,10 @@ class PlannerConfig:
     #: TAMPC succeeded 10/10 (medium) and 9/10 (high) with Q = 20, against 8/10 and 8/10.
     q_samples: int = 20
     #: Successive halving over the Q samples (`TAMPC.evaluate_first_actions`): Q/4 each,
-    #: then the better half twice as many, until the survivors have Q. tuned: README.
-    q_halving: bool = False
+    #: then the better half twice as many, until the survivors have Q (60 of 100 outcomes
+    #: for N = 5, Q = 20). tuned on seeds 0-19 at medium, with the lookahead: push-high 20/20
+    #: with and without, push-low 20/20 with and without.
+    q_halving: bool = True
     #: I_max, optimizer iterations (Alg. 3). chosen: enough to fix the straight line's aim.
     i_max: int = 6
     #: C_thresh: stop optimizing once the avoidable cost (total minus n*k_act) is below this.
@@ -183,11 +185,14 @@ class PlannerConfig:
     #: Decide during the previous action (`tamp_planner.lookahead`): prepare decision k+1
     #: from the resting state the planning world predicts for action k, then keep it when
     #: the observation is within lookahead_keep_m (m) of the prediction, re-evaluate its
-    #: candidates' first actions within lookahead_replan_m, and re-plan beyond. False:
-    #: every decision from scratch once the objects rest. tuned: see the README.
+    #: candidates within lookahead_replan_m, and re-plan beyond. False: every decision from
+    #: scratch once the objects rest. tuned on TAMPC at medium, push-high seeds 0-19 and
+    #: push-changing seeds 0-9: re-planning beyond 1, 2 and 5 cm and never gave 20/20 and
+    #: 9/10, 19/20 and 10/10, 20/20 and 10/10, 20/20 (push-high only); 5 cm re-plans 9% of the
+    #: decisions (1 cm: 66%). A prediction error below 2 mm is rare at medium (3 in 100).
     lookahead: bool = True
     lookahead_keep_m: float = 0.002
-    lookahead_replan_m: float = 0.02
+    lookahead_replan_m: float = 0.05
     weights: CostWeights = field(default_factory=CostWeights)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
 
