@@ -28,10 +28,9 @@ from pathlib import Path
 from mcap.exceptions import McapError
 
 from tamp_planner.recording import Recording
+from tamp_planner.ros.execution import CUT_SHORT  # an action the planner cut short
 
 PLAN, STATUS, CMD_VEL = "/tamp/plan", "/tamp/status", "/tamp/cmd_vel"
-#: status reasons of an action the planner cut short (tamp_planner.ros.execution)
-CUT_SHORT = ("action aborted:", "action skipped:")
 FINAL = ("success", "failed")
 #: Share of an action's dt x rate commands that must be in the recording. chosen: the
 #: node streams at its timer's rate, which a loaded machine stretches by a few percent.

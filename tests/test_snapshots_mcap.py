@@ -91,11 +91,11 @@ class Log:
 
 @pytest.fixture(scope="module")
 def episode() -> tuple:
-    """push-high seed 0 at low noise (four actions): scene, initial state, states after each
+    """push-high seed 1 at low noise (four actions): scene, initial state, states after each
     action, result."""
-    scene = make_scene("push-high", 0)
+    scene = make_scene("push-high", 1)
     after: list[np.ndarray] = []
-    result = run_episode(scene, "tampc", 0.05, 0, on_action=lambda i, d, s: after.append(s))
+    result = run_episode(scene, "tampc", 0.05, 1, on_action=lambda i, d, s: after.append(s))
     return scene, World(scene).get_state(), after, result
 
 

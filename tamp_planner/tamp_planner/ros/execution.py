@@ -24,6 +24,9 @@ from ..world import NU, World
 
 TOOL = "tool"  #: observer name of the gripper pose
 FRESH_WAIT_S = 1.0  #: how long (s) an action waits for fresh poses before it is skipped
+#: how the status reason of an action cut short by a motion-capture fault begins
+ABORTED, SKIPPED = "action aborted:", "action skipped:"
+CUT_SHORT = (ABORTED, SKIPPED)
 _POLL_S = 0.002
 
 
@@ -121,8 +124,8 @@ class TopicExecution:
             time.sleep(_POLL_S)
         problem = self.observer.problem(self._now())
         if problem:  # in the status too: the recording check excuses this action
-            self._warn(f"action skipped: {problem}")
-            self._say(f"action skipped: {problem}")
+            self._warn(f"{SKIPPED} {problem}")
+            self._say(f"{SKIPPED} {problem}")
             return
         self._command(np.asarray(action, dtype=float))
         try:
@@ -131,8 +134,8 @@ class TopicExecution:
                 self._check()
                 problem = self.observer.problem(self._now())
                 if problem:
-                    self._warn(f"action aborted: {problem}")
-                    self._say(f"action aborted: {problem}")
+                    self._warn(f"{ABORTED} {problem}")
+                    self._say(f"{ABORTED} {problem}")
                     break
                 time.sleep(_POLL_S)
         finally:

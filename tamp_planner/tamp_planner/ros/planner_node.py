@@ -50,7 +50,7 @@ from ..streams import episode_streams
 from ..task import task_of
 from ..world import NU, World
 from . import interface
-from .execution import TOOL, TopicExecution
+from .execution import CUT_SHORT, TOOL, TopicExecution
 from .markers import plan_markers, status_msg
 from .params import (
     REQUIRED,
@@ -183,8 +183,9 @@ class PlannerNode(Node):
 
     def _publish_status(self) -> None:
         status = {**self._status, "refused_poses": sum(self.observer.refused.values())}
-        if self._fault and status["state"] == "running":
-            status["reason"] = self._fault
+        cut = str(status.get("reason", "")).startswith(CUT_SHORT)
+        if self._fault and status["state"] == "running" and not cut:
+            status["reason"] = self._fault  # (a cut-short action's reason already says it)
         self.status_pub.publish(status_msg(status, self.get_clock().now().to_msg()))
 
     def _publish_scene(self) -> None:
