@@ -10,8 +10,10 @@ t_rest and repeats until success, failure or the time limit. It publishes /tamp/
 safe zone, goal, objects and gripper at their latest poses, 10 Hz); the final status
 carries the episode's `EpisodeResult` as JSON (value `result`).
 
-Threads: the episode loop (planning included) runs in a thread of its own; a single
-executor thread serves the pose callbacks and the 50 Hz command stream meanwhile.
+Threads: the episode loop runs in a thread of its own, and the next decision is prepared
+in another while an action runs (`tamp_planner.lookahead`); a single executor thread
+serves the pose callbacks; the 50 Hz command stream has a thread of its own at raised
+priority.
 
 Safety: the command stream is zero whenever motion capture is stale (> 0.2 s), not
 finite or missing a body, or its last pose of a body was refused (`interface.pose_problem`:
@@ -66,7 +68,7 @@ from .params import (
     settings,
     uncertainty,
 )
-from .priority import restore_priority
+from .priority import raise_priority, restore_priority
 from .runner import given_params, run_node
 from .scene_markers import scene_markers
 
@@ -131,7 +133,8 @@ class PlannerNode(Node):
                                  lambda m: self._on_pose(TOOL, m), interface.SENSOR_QOS)
         self.create_subscription(JointState, interface.JOINT_STATES, self._on_joints,
                                  interface.SENSOR_QOS)
-        self.create_timer(1.0 / p.command_rate_hz, self._stream)
+        self._streamer = threading.Thread(target=self._stream_loop, name="command-stream",
+                                          args=(1.0 / p.command_rate_hz,), daemon=True)
         self.create_timer(0.5, self._publish_status)
         self.create_timer(0.1, self._publish_scene)
         self._publish_scene()  # the scene at its start poses, before any pose is heard
@@ -140,6 +143,7 @@ class PlannerNode(Node):
             lambda: self._finger, lambda reason: self._set_status(reason=reason),
             lambda text: self.get_logger().warning(text), stop)
         self._loop = threading.Thread(target=self._run, name="episode", daemon=True)
+        self._streamer.start()
         self._loop.start()
 
     # --- inputs ----------------------------------------------------------------------------
@@ -167,6 +171,21 @@ class PlannerNode(Node):
     def _set_command(self, u: np.ndarray) -> None:
         with self._cmd_lock:
             self._cmd = np.array(u, dtype=float)
+
+    def _stream_loop(self, period_s: float) -> None:
+        """Stream the command every period_s (monotonic clock) until the node stops, on a
+        thread of its own at raised priority: a backlog of pose callbacks on the executor
+        (a 10 kHz burst) or the planning beside it cannot thin the stream out, as they did
+        a timer on the executor. A late tick is not made up for with a burst."""
+        raise_priority()
+        due = time.monotonic()
+        while not self._stop.is_set():
+            self._stream()
+            due += period_s
+            now = time.monotonic()
+            if due < now:
+                due = now
+            self._stop.wait(due - now)
 
     def _stream(self) -> None:
         """Publish the current command; zero whenever motion capture is not trustworthy."""
@@ -270,6 +289,7 @@ class PlannerNode(Node):
         self._stop.set()
         self._set_command(np.zeros(NU))
         self._loop.join(timeout=30.0)
+        self._streamer.join(timeout=2.0)
         stamp = self.get_clock().now().to_msg()
         self.cmd_pub.publish(interface.twist_msg(0.0, 0.0, 0.0, stamp))
         self.grip_pub.publish(Float64(data=0.0))
