@@ -1,8 +1,8 @@
 #!/bin/bash
 # The fair MPC (horizon derived from the path, mpc_horizon 0) at b = 0 on push-high:
-# a deterministic planner in a deterministic world, evaluation seeds 100000-100039.
+# a deterministic planner in a deterministic world, evaluation seeds 100000-100019.
 set -e
 cd "$(dirname "$0")/../.."
-.venv/bin/tamp sweep --tasks push-high --planners mpc --levels none --scenes 40 \
+.venv/bin/tamp sweep --tasks push-high --planners mpc --levels none --scenes 20 \
   --first-seed 100000 --workers 2 --out results/mpc_fair
 git rev-parse HEAD > results/mpc_fair/commit.txt
