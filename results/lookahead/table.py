@@ -8,8 +8,9 @@ cores: the wait the same work would have cost on the on-run's machine."""
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
+
+from tamp_planner.study import _wilson95 as wilson
 
 HERE = Path(__file__).parent
 TASKS = ("push-high", "push-changing", "push-L", "clutter")
@@ -17,14 +18,6 @@ TASKS = ("push-high", "push-changing", "push-L", "clutter")
 
 def load(name: str) -> list[dict]:
     return [json.loads(line) for line in (HERE / name / "results.jsonl").read_text().splitlines()]
-
-
-def wilson(k: int, n: int) -> tuple[float, float]:
-    z = 1.96
-    p = k / n
-    mid = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return mid - half, mid + half
 
 
 def main() -> None:

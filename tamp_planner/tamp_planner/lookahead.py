@@ -6,9 +6,9 @@ decision k+1 from the resting state its planning world predicts for the end of a
 rather than restarts, by the prediction error e (`prediction_error`, m):
 
 * e <= keep_m: **kept**, the prepared decision as it is;
-* e <= replan_m: **re-evaluated**, the prepared candidates' first actions evaluated again
-  from the observed state with the Q samples (`Planner.reevaluate`; MPC, one candidate
-  and no sampled evaluation, keeps its action);
+* e <= replan_m: **re-evaluated**, the prepared candidates judged again from the observed
+  state: their whole sequences deterministically, their first actions with the Q samples
+  (`Planner.reevaluate`; MPC, one candidate and no sampled evaluation, keeps its action);
 * else: **re-planned**, a full decision from the observed state, warm-started with the
   prepared plan.
 
@@ -106,11 +106,9 @@ class Lookahead:
 
     def start(self, state: np.ndarray, action: np.ndarray) -> None:
         """Begin preparing the decision after `action` (NU,) runs from `state` (nstate,)."""
-        if not self.enabled:
-            self._pending = (np.array(state), np.array(action))
-        elif self._pool is not None:
+        if self._pool is not None:  # over real time, beside the action
             self._pending = self._pool.submit(self._prepare, state, action)
-        else:
+        else:  # in-process (or the pipeline off): at finish()
             self._pending = (np.array(state), np.array(action))
 
     def _prepare(self, state: np.ndarray, action: np.ndarray) -> Prepared:

@@ -54,6 +54,11 @@ def pad(sequences: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     return out, lengths
 
 
+def cost_to_go(per_action: np.ndarray) -> np.ndarray:
+    """V[:, j] = sum over h >= j of C[:, h], from per-action costs (N, n) -> (N, n)."""
+    return np.flip(np.cumsum(np.flip(per_action, axis=1), axis=1), axis=1)
+
+
 def sampling_std(controls: np.ndarray, lengths: np.ndarray, cfg: PlannerConfig,
                  finger: bool) -> np.ndarray:
     """(N, NU) std of the control variation nu, scaled by each candidate's mean speed."""
@@ -105,9 +110,9 @@ class TrajectoryOptimizer:
         """Optimized candidates judged again, unchanged, from another start state x0
         (nstate,): their deterministic trajectories, costs and values from there."""
         costs, bounds, settled = self.evaluate(x0, opt.controls, opt.lengths)
-        values = np.flip(np.cumsum(np.flip(costs.per_action, axis=1), axis=1), axis=1)
-        return Optimized(opt.controls, opt.lengths, costs.per_action, values, bounds, settled,
-                         opt.iterations, costs.terms)
+        return Optimized(opt.controls, opt.lengths, costs.per_action,
+                         cost_to_go(costs.per_action), bounds, settled, opt.iterations,
+                         costs.terms)
 
     def optimize(self, x0: np.ndarray, sequences: list[np.ndarray],
                  rng: np.random.Generator) -> Optimized:
@@ -134,9 +139,8 @@ class TrajectoryOptimizer:
             for k in terms:
                 terms[k][idx] = new_c.terms[k][better]
             bounds[idx], settled[idx] = new_b[better], new_s[better]
-        values = np.flip(np.cumsum(np.flip(per_action, axis=1), axis=1), axis=1)
-        return Optimized(controls, lengths, per_action, values, bounds, settled,
-                         iterations, terms)
+        return Optimized(controls, lengths, per_action, cost_to_go(per_action), bounds,
+                         settled, iterations, terms)
 
     def _iterate(self, x0: np.ndarray, controls: np.ndarray, lengths: np.ndarray,
                  std: np.ndarray, mask: np.ndarray, rng: np.random.Generator
