@@ -16,6 +16,7 @@ limit is a timeout.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Protocol
@@ -101,6 +102,9 @@ class Execution(Protocol):
     #: True where actions take real time, during which the planner may work (over ROS);
     #: False where the execution is itself simulated in this process
     realtime: bool
+    #: over real time: set once an action's command has been streamed (the preparation of
+    #: the next decision waits for it); None in-process
+    streamed: threading.Event | None
 
     def execute(self, action: np.ndarray) -> float:
         """Run one action (NU,) for dt, then let things settle; returns the time (s)."""
@@ -257,7 +261,9 @@ def run_loop(world: World, policy: Planner, execution: Execution, cfg: PlannerCo
             progress.add(decision)
             if on_decision is not None:
                 on_decision(decision, obs, progress)
-            pipeline.start(obs.state, decision.action)
+            if execution.streamed is not None:
+                execution.streamed.clear()
+            pipeline.start(obs.state, decision.action, execution.streamed)
             executed_s = execution.execute(decision.action)
             progress.execution_s += executed_s
             progress.speeds.append(decision.speed)
@@ -290,6 +296,7 @@ class Executor:
 
     STEP_REPORT_S = 0.04  #: s of simulated time between the states given to on_step
     realtime = False  #: simulated here: planning is charged beside it (`lookahead`)
+    streamed = None
 
     def __init__(self, scene: Scene, cfg: PlannerConfig, b: float,
                  rng: np.random.Generator, cell: Cell | None = None,

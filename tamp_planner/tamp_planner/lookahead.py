@@ -21,6 +21,7 @@ max(0, preparation - execution) + repair (s).
 
 from __future__ import annotations
 
+import threading
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
@@ -104,14 +105,20 @@ class Lookahead:
         return _annotate(decision, kind, None, decision.decision_time_s,
                          decision.decision_time_s, self.policy.rollouts.steps_simulated - steps0)
 
-    def start(self, state: np.ndarray, action: np.ndarray) -> None:
-        """Begin preparing the decision after `action` (NU,) runs from `state` (nstate,)."""
+    def start(self, state: np.ndarray, action: np.ndarray,
+              gate: threading.Event | None = None) -> None:
+        """Begin preparing the decision after `action` (NU,) runs from `state` (nstate,);
+        over real time, once `gate` is set (the command has been streamed: planning beside
+        the stream held the GIL long enough to open a 350 ms gap in it)."""
         if self._pool is not None:  # over real time, beside the action
-            self._pending = self._pool.submit(self._prepare, state, action)
+            self._pending = self._pool.submit(self._prepare, state, action, gate)
         else:  # in-process (or the pipeline off): at finish()
             self._pending = (np.array(state), np.array(action))
 
-    def _prepare(self, state: np.ndarray, action: np.ndarray) -> Prepared:
+    def _prepare(self, state: np.ndarray, action: np.ndarray,
+                 gate: threading.Event | None = None) -> Prepared:
+        if gate is not None:
+            gate.wait()
         t0, steps0 = time.perf_counter(), self.policy.rollouts.steps_simulated
         predicted = self.policy.predict(state, action)
         decision = self.policy.decide(predicted)

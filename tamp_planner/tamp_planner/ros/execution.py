@@ -47,6 +47,8 @@ class TopicExecution:
         self._now, self._command, self._finger = now, command, finger
         self._say, self._warn, self._stop = say, warn, stop
         self._names = [o.name for o in world.scene.objects]
+        #: set once an action's command has been streamed (`Execution.streamed`)
+        self.streamed = threading.Event()
 
     # --- Execution -------------------------------------------------------------------------
     def begin(self) -> None:
@@ -66,7 +68,10 @@ class TopicExecution:
         """Stream the action for dt, then zero for t_rest and until at rest; returns the
         time (s, node clock) it took."""
         start = self._now()
-        self._stream(action, self.cfg.dt)
+        try:  # (the episode loop clears it before it starts the next preparation)
+            self._stream(action, self.cfg.dt)
+        finally:
+            self.streamed.set()
         self._sleep(self.cfg.t_rest)
         self._wait_ready(MAX_SETTLE_S)
         return self._now() - start
