@@ -13,8 +13,9 @@ rather than restarts, by the prediction error e (`prediction_error`, m):
   prepared plan.
 
 The same pipeline serves every planner. What the robot waits for is charged honestly:
-over ROS (`Execution.realtime`) the preparation runs in a thread beside the streamed
-action and the wait is the wall time from the observation to the decision; in-process,
+over ROS (`Execution.realtime`) the preparation runs in a thread once the action's
+command has been streamed (`Execution.streamed`), during t_rest and the settling, and
+the wait is the wall time from the observation to the decision; in-process,
 where the execution is itself simulated, the preparation runs after it and the wait is
 max(0, preparation - execution) + repair (s).
 """
