@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from tamp_planner.config import PlannerConfig
-from tamp_planner.episode import Executor
+from tamp_planner.episode import Executor, run_episode
 from tamp_planner.planners import make_planner
+from tamp_planner.task import task_of
 from tamp_planner.tasks import make_scene
 from tamp_planner.world import World
 
@@ -65,6 +66,28 @@ def test_mpc_is_quasi_static_reaches_the_goal_and_is_warm_started(push_low_world
     assert capped.decide(x0).candidates.lengths.tolist() == [10]  # a fixed count: at most
     planner.close()
     capped.close()
+
+
+def test_mpc_stays_slow(push_low_world: World, cfg: PlannerConfig) -> None:
+    planner = make_planner("mpc", push_low_world, cfg, 0.0, np.random.default_rng(0))
+    fast = np.zeros((5, 4))
+    fast[:, 0] = 0.5  # a warm start 10x the ceiling is scaled down to it
+    planner._warm = fast
+    assert 0 < planner.decide(push_low_world.get_state()).speed <= cfg.mpc_max_speed + 1e-9
+    planner.close()
+
+
+def test_a_fresh_sequence_rescues_mpc_from_a_warm_start_that_stalls_short_of_the_goal(
+        ) -> None:
+    # Tuning scene 15 at b = 0: the warm start ended 5 mm short of the goal, its cost below
+    # c_thresh, and crept there until the time ran out; the fresh sequence beside it wins.
+    scene = make_scene("push-high", 15)
+    cfg = task_of(scene).config()
+    alone = run_episode(scene, "mpc", 0.0, 15, cfg.replace(mpc_fresh=False), time_limit_s=40)
+    assert not alone.success and alone.failure == "timeout"
+    assert alone.final_goal_distance_m < 0.01
+    rescued = run_episode(scene, "mpc", 0.0, 15, cfg, time_limit_s=40)
+    assert rescued.success
 
 
 def test_at_b0_the_planning_world_predicts_the_execution_world(cfg: PlannerConfig) -> None:

@@ -167,15 +167,31 @@ class PlannerConfig:
     #: the hand and the episode closes it for the grasp; the approach cost does not depend on
     #: the fingers, so sampling them (0.02 m/s was tried) only let them drift shut.
     nu_finger: float = 0.0
-    #: MPC's quasi-static pushing speed (m/s) (Sec. 7). chosen: 3 cm/s keeps an object of
-    #: the footnote's range within the quasi-static regime.
-    mpc_speed: float = 0.03
+    #: MPC's quasi-static pushing speed (m/s) (Sec. 7). chosen on tuning seeds 0-39: the
+    #: fastest of 0.02, 0.03, 0.045 and 0.06 that kept success (push-high at b = 0, medium,
+    #: high: 40/40, 39/40, 39/40 at 0.06 against 40/40 each at 0.03, in 12.5 s instead of
+    #: 27 s; push-low medium 40/40 both). 0.06 is also where quasi-static ends: an object
+    #: of the lowest friction (mu 0.2) slides v^2 / (2 mu g) = 0.9 mm after the pusher
+    #: stops.
+    mpc_speed: float = 0.06
     #: MPC's horizon in actions. 0 (the default): derived at every decision, enough actions
     #: to cover the task's path from where it stands at mpc_speed (path length / (mpc_speed
     #: x dt)), as the paper's MPC plans to the goal. n >= 1: at most n (a fixed count of 10,
     #: 0.15 m, fell short of the 0.30-0.37 m pushes, and its terminal cost then drove the
     #: optimizer to speed up).
     mpc_horizon: int = 0
+    #: MPC's speed ceiling (m/s): its optimizer never pushes faster, as the paper's MPC
+    #: uses only slow actions (Sec. 1, 7); an object of mu 0.2 slides 2.6 mm after a push
+    #: at 0.1 m/s. 0: no ceiling beyond max_linear_speed. chosen with mpc_speed (5/3 of
+    #: it); at 0.03 m/s a ceiling of 0.05 changed no outcome on push-high tuning seeds 0-39
+    #: (40/40 with or without at b = 0 and medium), and without one actions reached 0.084.
+    mpc_max_speed: float = 0.1
+    #: Beside the warm start, MPC also optimizes a fresh quasi-static sequence and keeps
+    #: the cheaper. chosen on push-high tuning seeds 0-39 at b = 0: the warm start alone
+    #: succeeded 35/40 at 0.03 m/s and 37/40 at 0.06 (runs crept for 200 actions a few mm
+    #: short of the goal, their cost below c_thresh, or dropped); with the fresh sequence,
+    #: 40/40 at both.
+    mpc_fresh: bool = True
     #: Command limits of the planar gripper (m/s, rad/s, m/s). chosen: UR5 tool speeds.
     max_linear_speed: float = 1.0
     max_yaw_rate: float = 1.5
@@ -210,6 +226,7 @@ class PlannerConfig:
             "mppi_lambda": self.mppi_lambda > 0,
             "mpc_speed": self.mpc_speed > 0,
             "mpc_horizon": self.mpc_horizon >= 0,
+            "mpc_max_speed": self.mpc_max_speed >= 0,
             "max_linear_speed": self.max_linear_speed > 0,
             "lookahead_keep_m": self.lookahead_keep_m >= 0,
             "lookahead_replan_m": self.lookahead_replan_m >= self.lookahead_keep_m,

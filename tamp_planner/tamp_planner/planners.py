@@ -196,23 +196,41 @@ class UAMPC(TAMPC):
 class MPC(Planner):
     """Standard MPC: one quasi-static sequence, optimized deterministically, warm-started
     with the rest of the previous one (plus a repeat of its last action); no evaluation
-    under uncertainty."""
+    under uncertainty. Its actions stay slow (at most mpc_max_speed), and with mpc_fresh
+    a fresh quasi-static sequence is optimized beside the warm start, the cheaper kept."""
 
     name = "mpc"
+
+    def __init__(self, world: World, cfg: PlannerConfig, b: float,
+                 rng: np.random.Generator, rollouts: Rollouts | None = None) -> None:
+        if cfg.mpc_max_speed > 0:
+            cfg = cfg.replace(max_linear_speed=min(cfg.max_linear_speed, cfg.mpc_max_speed))
+        super().__init__(world, cfg, b, rng, rollouts)
 
     def _decide(self, state: np.ndarray) -> Decision:
         cfg = self.cfg
         fresh = quasi_static_sequence(self.world, state, cfg.mpc_speed, cfg.mpc_horizon, cfg.dt,
                                       self.task.path(self.world, state))
         if self._warm is not None and len(self._warm) > 0:
-            seq = np.concatenate([self._warm, self._warm[-1:]])[: len(fresh)]
+            warm = np.concatenate([self._warm, self._warm[-1:]])[: len(fresh)]
+            seqs = [warm, fresh] if cfg.mpc_fresh else [warm]
         else:
-            seq = fresh
-        opt = self.optimizer.optimize(state, [seq], self.rng)
-        n = int(opt.lengths[0])
-        self._warm = opt.controls[0, 1:n].copy()
-        return Decision(opt.controls[0, 0].copy(), opt.costs, 0, opt,
-                        np.empty((1, 0, len(state))), 0.0, {"iterations": opt.iterations})
+            seqs = [fresh]
+        opt = self.optimizer.optimize(state, seqs, self.rng)
+        best = int(np.argmin(opt.per_action.sum(axis=1)))
+        n = int(opt.lengths[best])
+        self._warm = opt.controls[best, 1:n].copy()
+        return Decision(opt.controls[best, 0].copy(), opt.costs[best: best + 1], 0,
+                        _row(opt, best), np.empty((1, 0, len(state))), 0.0,
+                        {"iterations": opt.iterations})
+
+
+def _row(opt: Optimized, i: int) -> Optimized:
+    """The optimized candidate i alone, as a one-row Optimized."""
+    k = slice(i, i + 1)
+    return Optimized(opt.controls[k], opt.lengths[k], opt.per_action[k], opt.values[k],
+                     opt.boundaries[k], opt.settled[k], opt.iterations,
+                     {name: v[k] for name, v in opt.terms.items()})
 
 
 def make_planner(name: str, world: World, cfg: PlannerConfig, b: float,
