@@ -1,0 +1,38 @@
+# Shared by the study scripts (source it from the repository root): the load log and the
+# bench throughput a study's report needs, and its results kept compressed in git.
+T=.venv/bin/tamp
+
+# start_load_log DIR: append "epoch load1 busy%" every 30 s to DIR/load.txt (busy%: all
+# cores, this sweep's own workers included) until the calling script exits.
+start_load_log() {
+  local log="$1/load.txt"
+  ( read -r _ u n s i w x y _ < /proc/stat; prev=$((u + n + s + x + y)); prev_all=$((prev + i + w))
+    while sleep 30; do
+      read -r _ u n s i w x y _ < /proc/stat; busy=$((u + n + s + x + y)); all=$((busy + i + w))
+      echo "$(date +%s) $(cut -d' ' -f1 /proc/loadavg) $(( 100 * (busy - prev) / (all - prev_all + 1) ))" >> "$log"
+      prev=$busy; prev_all=$all
+    done ) &
+  LOAD_LOG_PID=$!
+  trap 'kill $LOAD_LOG_PID 2>/dev/null' EXIT
+}
+
+# resume DIR: the committed results.jsonl.gz back as the results.jsonl a sweep appends to.
+resume() {
+  if [ -f "$1/results.jsonl.gz" ] && [ ! -f "$1/results.jsonl" ]; then
+    gunzip -c "$1/results.jsonl.gz" > "$1/results.jsonl"
+  fi
+}
+
+# keep DIR: compress DIR/results.jsonl for git and note the commit that produced it.
+keep() {
+  gzip -n -c "$1/results.jsonl" > "$1/results.jsonl.gz"
+  git rev-parse HEAD > "$1/commit.txt"
+}
+
+# bench DIR WORKLOADS: the unloaded throughput (tamp bench --json) once, before the sweep.
+bench() {
+  if [ ! -f "$1/bench.json" ]; then
+    $T bench --json --repeats 3 --workloads "$2" > "$1/bench.json.part"
+    mv "$1/bench.json.part" "$1/bench.json"
+  fi
+}
