@@ -28,3 +28,4 @@ run t_rest_0.2 t_rest=0.2
 run t_rest_0.8 t_rest=0.8
 run n_max_6 n_max=6
 run n_max_14 n_max=14
+$T report $D --plot

@@ -7,6 +7,7 @@
                [--workers N | --ray local|auto|HOST:PORT [--ray-cpus N]] [--snapshots K]
     tamp plot DIR                                  # redraw success_rate.png, total_time.png
     tamp bench [--repeats R] [--tries T] [--json]  # decision times vs. the physics limit
+    tamp report results/study [--plot]             # a kept study's Markdown tables
 
 Exit status of `episode`: 0 success, 1 failure, 2 bad flag or scene file.
 """
@@ -147,6 +148,10 @@ def _parser() -> argparse.ArgumentParser:
     ca.add_argument("--json", action="store_true", help="print one JSON object on one line")
     pl = sub.add_parser("plot", help="redraw a sweep's figures from DIR/results.jsonl")
     pl.add_argument("dir", metavar="DIR")
+    rp = sub.add_parser("report", help="the Markdown tables of a study under results/")
+    rp.add_argument("dir", metavar="DIR")
+    rp.add_argument("--plot", action="store_true",
+                    help="also redraw its figures (Fig. 7's PNGs, or sensitivity.png)")
     be = sub.add_parser("bench", help="decision times against the physics limit")
     be.add_argument("--repeats", type=int, default=7,
                     help="seeds per workload (decision runs = repeats x tries)")
@@ -303,6 +308,19 @@ def _plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def _report(args: argparse.Namespace) -> int:
+    from .report import ReportError, plot, report
+
+    try:
+        print(report(Path(args.dir)))
+        for path in plot(Path(args.dir)) if args.plot else []:
+            print(path)
+    except (ReportError, OSError, KeyError, ValueError) as exc:
+        print(f"tamp: error: report {args.dir}: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
 def _summary(r: EpisodeResult) -> str:
     outcome = "SUCCESS" if r.success else f"FAILED ({r.failure})"
     speeds = ", ".join(f"{s:.2f}" for s in r.action_speeds)
@@ -389,6 +407,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _bench(args)
     if args.command == "plot":
         return _plot(args)
+    if args.command == "report":
+        return _report(args)
     if args.command == "calibrate":
         return _calibrate(args)
     return _episode(args)

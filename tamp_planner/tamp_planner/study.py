@@ -370,8 +370,8 @@ def plot(rows: list[dict], out: Path) -> list[Path]:
                     y = [100 * r["success_rate"] for r in cell]
                     ci = [_wilson95(round(r["success_rate"] * r["episodes"]), r["episodes"])
                           for r in cell]
-                    err = [[v - 100 * lo for v, (lo, _) in zip(y, ci, strict=True)],
-                           [100 * hi - v for v, (_, hi) in zip(y, ci, strict=True)]]
+                    err = [[max(0.0, v - 100 * lo) for v, (lo, _) in zip(y, ci, strict=True)],
+                           [max(0.0, 100 * hi - v) for v, (_, hi) in zip(y, ci, strict=True)]]
                 else:
                     y = [r["mean_total_time_s"] for r in cell]
                     err = [r["total_time_ci95_s"] for r in cell]

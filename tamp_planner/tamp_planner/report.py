@@ -1,0 +1,259 @@
+"""`tamp report DIR`: the Markdown tables of a study kept under results/, from its files.
+
+A study directory holds what its run.sh left: results.jsonl.gz (the committed records;
+results.jsonl while a sweep still appends to it), commit.txt (the code that produced
+them), load.txt (`epoch load1 busy%` every 30 s while it ran) and bench.json (`tamp bench
+--json` on the idle machine just before). A directory of setting directories (each with
+its results) is a sensitivity study: one row per setting.
+
+Wall-clock waits on a shared machine say how loaded it was. Beside them the report gives
+the wait the same work implies at the bench's unloaded throughput: each decision's wait
+scaled by (its physics steps / the bench's 1-thread steps per second) / its wall-clock
+compute, since the sweeps plan on one thread per episode.
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .study import _wilson95, summarize
+from .study import plot as study_plot
+
+#: The sensitivity study's settings, in the order of its table (directory names).
+SENSITIVITY_ORDER = ("default", "tau_x0.5", "tau_x2", "Q_5", "Q_10", "Q_40", "w_e_x0.1",
+                     "w_e_x10", "t_rest_0.2", "t_rest_0.8", "n_max_6", "n_max_14")
+
+
+class ReportError(Exception):
+    """A directory that holds no study."""
+
+
+def load_records(d: Path) -> list[dict]:
+    """The records of study directory d: results.jsonl.gz if committed, else the
+    results.jsonl a sweep is writing (a torn last line ignored). Raises ReportError."""
+    gz, raw = d / "results.jsonl.gz", d / "results.jsonl"
+    if gz.exists():
+        text = gzip.decompress(gz.read_bytes()).decode()
+    elif raw.exists():
+        text = raw.read_text()
+    else:
+        raise ReportError(f"{d}: no results.jsonl.gz or results.jsonl")
+    records = []
+    for line in text.splitlines():
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue
+    return records
+
+
+def bench_rates(d: Path) -> dict[str, float]:
+    """workload name -> 1-thread physics steps per second, from d/bench.json ({} if none)."""
+    path = d / "bench.json"
+    if not path.exists():
+        return {}
+    workloads = json.loads(path.read_text())["workloads"]
+    return {name: float(np.median(np.array(w["paired"]["steps"])
+                                  / np.array(w["paired"]["one_thread_s"])))
+            for name, w in workloads.items() if "paired" in w}
+
+
+def rate_for(rates: dict[str, float], planner: str, task: str) -> float | None:
+    """The bench throughput (steps/s) for a planner on a task: its own workload, else the
+    same planner on push-high, else TAMPC on the task; None if the bench has none."""
+    for name in (f"{planner}/{task}/first", f"{planner}/push-high/first",
+                 f"tampc/{task}/first"):
+        if name in rates:
+            return rates[name]
+    return None
+
+
+def implied_wait(record: dict, rate: float) -> float:
+    """The wait (s) of an episode at `rate` steps/s: each decision's wait scaled by its
+    steps / rate over its wall-clock compute."""
+    total = 0.0
+    for wait, compute, steps in zip(record["decision_times_s"], record["decision_compute_s"],
+                                    record["decision_steps"], strict=True):
+        if compute > 0:
+            total += wait * (steps / rate) / compute
+    return total
+
+
+def load_line(d: Path) -> str:
+    """How loaded the machine was while the study ran, from d/load.txt."""
+    path = d / "load.txt"
+    rows = [line.split() for line in path.read_text().splitlines()] if path.exists() else []
+    rows = [r for r in rows if len(r) == 3]
+    if not rows:
+        return "machine load: not recorded"
+    load = np.array([float(r[1]) for r in rows])
+    busy = np.array([float(r[2]) for r in rows])
+    minutes = (int(rows[-1][0]) - int(rows[0][0])) / 60 + 0.5
+    return (f"machine load while it ran ({minutes:.0f} min sampled): 1-min load average "
+            f"{load.mean():.1f} (max {load.max():.1f}) on 2 cores, CPU busy {busy.mean():.0f}%; "
+            f"the sweep's own two episodes at a time are most of it")
+
+
+def _seed_range(records: list[dict]) -> str:
+    seeds = sorted({r["seed"] for r in records})
+    kinds = sorted({r.get("seeds", "evaluation" if r["seed"] >= 100_000 else "tuning")
+                    for r in records})
+    return f"{' and '.join(kinds)} seeds {seeds[0]}-{seeds[-1]}"
+
+
+def _header(d: Path, records: list[dict]) -> str:
+    commit = (d / "commit.txt").read_text().strip()[:7] if (d / "commit.txt").exists() else "?"
+    return f"{len(records)} episodes, {_seed_range(records)}, commit {commit}; {load_line(d)}."
+
+
+def study_table(records: list[dict], rates: dict[str, float]) -> str:
+    """One row per task, planner and level: success with its 95% Wilson interval, total
+    time with its 95% interval, the robot's wait (wall-clock, and at the bench's rate)."""
+    several = len({r.get("reality", "exact") for r in records}) > 1
+    lines = ["| task | level (b) | planner | " + ("reality | " if several else "") +
+             "episodes | success (95% CI) | actions | total time (s, ±95% CI) | "
+             "robot waited (s) | at bench rate (s) | steps/decision (median) |",
+             "|" + "---|" * (11 if several else 10)]
+    for row in summarize(records):
+        cell = (row["task"], row["planner"], row["level"], row["reality"])
+        rs = [r for r in records
+              if (r["task"], r["planner"], r["level"], r.get("reality", "exact")) == cell]
+        k, n = sum(r["success"] for r in rs), len(rs)
+        lo, hi = _wilson95(k, n)
+        rate = rate_for(rates, row["planner"], row["task"])
+        counted = all("decision_steps" in r for r in rs)  # records older than the steps: –
+        implied = ("–" if rate is None or not counted
+                   else f"{np.mean([implied_wait(r, rate) for r in rs]):.2f}")
+        steps = [s for r in rs for s in r.get("decision_steps", [])]
+        reality = f"{Path(row['reality']).stem} | " if several else ""
+        lines.append(
+            f"| {row['task']} | {row['level']} ({row['uncertainty_b']:g}) | {row['planner']} | "
+            f"{reality}{n} | {100 * k / n:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}] | "
+            f"{row['mean_actions']:.1f} | {row['mean_total_time_s']:.1f} ± "
+            f"{row['total_time_ci95_s']:.1f} | {row['mean_planning_time_s']:.2f} | {implied} | "
+            f"{f'{int(np.median(steps)):,}' if steps else '–'} |")
+    return "\n".join(lines)
+
+
+def sensitivity_rows(d: Path) -> list[dict]:
+    """Per setting directory of d (in SENSITIVITY_ORDER, then by name): its settings and,
+    per task, the episodes, successes and total times."""
+    dirs = [p for p in d.iterdir() if p.is_dir() and
+            ((p / "results.jsonl.gz").exists() or (p / "results.jsonl").exists())]
+    rank = {name: i for i, name in enumerate(SENSITIVITY_ORDER)}
+    dirs.sort(key=lambda p: (rank.get(p.name, len(rank)), p.name))
+    rows = []
+    for p in dirs:
+        records = load_records(p)
+        tasks: dict[str, dict] = {}
+        for r in records:
+            t = tasks.setdefault(r["task"], {"n": 0, "k": 0, "times": []})
+            t["n"] += 1
+            t["k"] += int(r["success"])
+            t["times"].append(r["total_time_s"])
+        settings = records[0].get("settings", {}) if records else {}
+        rows.append({"name": p.name, "settings": settings, "tasks": tasks,
+                     "seeds": _seed_range(records) if records else "no seeds"})
+    return rows
+
+
+def sensitivity_table(rows: list[dict]) -> str:
+    """One row per setting: success (95% CI) and mean total time (±95% CI) per task."""
+    tasks = sorted({t for r in rows for t in r["tasks"]})
+    head = "| setting | " + " | ".join(f"{t} success (95% CI) | {t} total time (s)"
+                                       for t in tasks) + " |"
+    lines = [head, "|" + "---|" * (1 + 2 * len(tasks))]
+    for r in rows:
+        label = ", ".join(f"{k}={v}" for k, v in r["settings"].items()) or "defaults"
+        cells = []
+        for t in tasks:
+            c = r["tasks"].get(t)
+            if c is None:
+                cells += ["–", "–"]
+                continue
+            lo, hi = _wilson95(c["k"], c["n"])
+            times = np.array(c["times"])
+            ci = 1.96 * times.std(ddof=1) / math.sqrt(len(times)) if len(times) > 1 else 0.0
+            cells += [f"{c['k']}/{c['n']} [{100 * lo:.0f}, {100 * hi:.0f}]%",
+                      f"{times.mean():.1f} ± {ci:.1f}"]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def plot_sensitivity(rows: list[dict], out: Path) -> Path:
+    """sensitivity.png: success and total time per setting, one panel pair per task."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tasks = sorted({t for r in rows for t in r["tasks"]})
+    fig, axes = plt.subplots(2, len(tasks), figsize=(6 * len(tasks), 6.5), squeeze=False,
+                             sharex=True)
+    names = [r["name"] for r in rows]
+    x = np.arange(len(rows))
+    for j, task in enumerate(tasks):
+        cells = [r["tasks"].get(task, {"n": 0, "k": 0, "times": []}) for r in rows]
+        rate = [100 * c["k"] / c["n"] if c["n"] else math.nan for c in cells]
+        ci = [_wilson95(c["k"], c["n"]) for c in cells]
+        below = [max(0.0, v - 100 * lo) for v, (lo, _) in zip(rate, ci, strict=True)]
+        above = [max(0.0, 100 * hi - v) for v, (_, hi) in zip(rate, ci, strict=True)]
+        axes[0, j].errorbar(x, rate, yerr=[below, above], fmt="o", capsize=3)
+        times = [np.array(c["times"]) for c in cells]
+        mean = [t.mean() if len(t) else math.nan for t in times]
+        err = [1.96 * t.std(ddof=1) / math.sqrt(len(t)) if len(t) > 1 else 0.0 for t in times]
+        axes[1, j].errorbar(x, mean, yerr=err, fmt="o", capsize=3, color="tab:orange")
+        axes[0, j].set_title(f"{task}: TAMPC at medium")
+        axes[0, j].set_ylabel("success rate (%)")
+        axes[1, j].set_ylabel("total time (s)")
+        for ax in axes[:, j]:
+            ax.axvline(0, color="grey", alpha=0.3)
+            ax.grid(alpha=0.3)
+        axes[1, j].set_xticks(x, names, rotation=45, ha="right")
+    fig.tight_layout()
+    path = out / "sensitivity.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot(d: Path) -> list[Path]:
+    """Redraw a study's figures into d: Fig. 7's success_rate.png and total_time.png, or
+    a sensitivity study's sensitivity.png. Raises ReportError if d holds no study."""
+    d = Path(d)
+    if (d / "results.jsonl.gz").exists() or (d / "results.jsonl").exists():
+        return study_plot(summarize(load_records(d)), d)
+    rows = sensitivity_rows(d) if d.is_dir() else []
+    if not rows:
+        raise ReportError(f"{d}: no results.jsonl(.gz), here or in a setting directory")
+    return [plot_sensitivity(rows, d)]
+
+
+def report(d: Path) -> str:
+    """The Markdown a study directory's files give (deterministic: the README pastes it)."""
+    d = Path(d)
+    if not d.is_dir():
+        raise ReportError(f"{d}: not a directory")
+    if (d / "results.jsonl.gz").exists() or (d / "results.jsonl").exists():
+        records = load_records(d)
+        if not records:
+            raise ReportError(f"{d}: no records")
+        return _header(d, records) + "\n\n" + study_table(records, bench_rates(d))
+    rows = sensitivity_rows(d)
+    if not rows:
+        raise ReportError(f"{d}: no results.jsonl(.gz), here or in a setting directory")
+    seeds = sorted({r["seeds"] for r in rows})
+    commits = sorted({(p / "commit.txt").read_text().strip()[:7] for p in d.iterdir()
+                      if (p / "commit.txt").exists()}) or ["?"]
+    return (f"{len(rows)} settings, TAMPC at medium, {'; '.join(seeds)}, commit "
+            f"{', '.join(commits)}; {load_line(d)}."
+            "\n\n" + sensitivity_table(rows))
+
+
+__all__ = ["ReportError", "bench_rates", "implied_wait", "load_records", "plot", "plot_sensitivity",
+           "rate_for", "report", "sensitivity_rows", "sensitivity_table", "study_table"]

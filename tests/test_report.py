@@ -1,0 +1,94 @@
+"""`tamp report`: a kept study's tables come from its files, and the README pastes them."""
+
+from __future__ import annotations
+
+import gzip
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from tamp_planner.cli import main
+from tamp_planner.report import ReportError, implied_wait, rate_for, report
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _record(seed: int, success: bool, total: float, **kw: object) -> dict:
+    r = {"task": "push-high", "planner": "tampc", "level": "medium", "uncertainty_b": 0.075,
+         "seed": seed, "seeds": "evaluation", "success": success, "n_actions": 2,
+         "action_speeds": [0.2, 0.1], "total_time_s": total, "planning_time_s": 0.5,
+         "execution_time_s": total - 0.5, "decision_times_s": [0.4, 0.1],
+         "decision_compute_s": [0.4, 0.8], "decision_steps": [40_000, 80_000]}
+    r.update(kw)
+    return r
+
+
+def _write(d: Path, records: list[dict], gz: bool = True) -> None:
+    d.mkdir(parents=True, exist_ok=True)
+    text = "".join(json.dumps(r) + "\n" for r in records)
+    if gz:
+        (d / "results.jsonl.gz").write_bytes(gzip.compress(text.encode()))
+    else:
+        (d / "results.jsonl").write_text(text)
+
+
+def test_a_wait_is_scaled_by_the_work_it_did_at_the_bench_rate() -> None:
+    # decision 1 waited all of its 0.4 s compute, decision 2 waited 0.1 of 0.8 s; at
+    # 200,000 steps/s their work takes 0.2 and 0.4 s, so the waits are 0.2 and 0.05 s
+    assert implied_wait(_record(1, True, 3.0), 200_000.0) == pytest.approx(0.25)
+    rates = {"tampc/push-high/first": 1.0, "mpc/push-high/first": 2.0}
+    assert rate_for(rates, "mpc", "push-low") == 2.0  # the planner's own, on push-high
+    assert rate_for(rates, "uampc", "push-high") == 1.0  # TAMPC's, on the task
+    assert rate_for(rates, "uampc", "clutter") is None
+
+
+def test_the_report_counts_successes_with_their_interval_and_names_the_commit(
+        tmp_path: Path) -> None:
+    d = tmp_path / "study"
+    _write(d, [_record(100000 + i, i < 9, 3.0 + i) for i in range(10)])
+    (d / "commit.txt").write_text("0123456789abcdef\n")
+    (d / "load.txt").write_text("1000 2.10 99\n1060 1.90 97\n")
+    (d / "bench.json").write_text(json.dumps({"workloads": {"tampc/push-high/first": {
+        "paired": {"steps": [200_000.0], "one_thread_s": [1.0]}}}}))
+    text = report(d)
+    assert "10 episodes, evaluation seeds 100000-100009, commit 0123456" in text
+    assert "load average 2.0 (max 2.1)" in text and "busy 98%" in text
+    row = next(line for line in text.splitlines() if line.startswith("| push-high"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[4] == "90% [60, 98]"  # 9 of 10, Wilson
+    assert cells[6] == "7.5 ± 1.9"  # mean 3..12 s, normal 95% interval
+    assert cells[8] == "0.25"  # every episode's waits at the bench's 200,000 steps/s
+    assert cells[9] == "60,000"
+    assert main(["report", str(d), "--plot"]) == 0
+    assert (d / "success_rate.png").stat().st_size > 0 and (d / "total_time.png").exists()
+
+
+def test_a_directory_of_settings_is_a_sensitivity_table(tmp_path: Path) -> None:
+    d = tmp_path / "sensitivity"
+    _write(d / "default", [_record(100000, True, 4.0), _record(100001, True, 6.0)])
+    _write(d / "Q_5", [_record(100000, False, 9.0, settings={"q_samples": 5})], gz=False)
+    text = report(d)
+    lines = text.splitlines()
+    assert lines[0].startswith("2 settings, TAMPC at medium")
+    assert lines[4].startswith("| defaults | 2/2 ") and "| 5.0 ± 2.0 |" in lines[4]
+    assert lines[5].startswith("| q_samples=5 | 0/1 [0, 79]% | 9.0 ± 0.0 |")
+    assert main(["report", str(d), "--plot"]) == 0
+    assert (d / "sensitivity.png").stat().st_size > 0
+
+
+def test_an_empty_directory_is_a_clear_error(tmp_path: Path, capsys) -> None:
+    with pytest.raises(ReportError, match="no results"):
+        report(tmp_path)
+    assert main(["report", str(tmp_path / "missing")]) == 2
+    assert "not a directory" in capsys.readouterr().err
+
+
+def test_the_readme_tables_are_the_report_of_the_committed_results() -> None:
+    readme = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"<!-- tamp report (\S+) -->\n(.*?)<!-- end report -->", readme,
+                        re.S)
+    assert {name for name, _ in blocks} >= {"results/study"}
+    for name, block in blocks:
+        assert block.strip() == report(ROOT / name).strip(), f"README's {name} is stale"
