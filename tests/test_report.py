@@ -72,8 +72,8 @@ def test_a_directory_of_settings_is_a_sensitivity_table(tmp_path: Path) -> None:
     text = report(d)
     lines = text.splitlines()
     assert lines[0].startswith("2 settings, TAMPC at medium")
-    assert lines[4].startswith("| defaults | 2/2 ") and "| 5.0 ± 2.0 |" in lines[4]
-    assert lines[5].startswith("| q_samples=5 | 0/1 [0, 79]% | 9.0 ± 0.0 |")
+    assert lines[4].startswith("| default | 2/2 ") and "| 5.0 ± 2.0 |" in lines[4]
+    assert lines[5].startswith("| Q_5 (`q_samples=5`) | 0/1 [0, 79]% | 9.0 ± 0.0 |")
     assert main(["report", str(d), "--plot"]) == 0
     assert (d / "sensitivity.png").stat().st_size > 0
 

@@ -169,7 +169,8 @@ def sensitivity_table(rows: list[dict]) -> str:
                                        for t in tasks) + " |"
     lines = [head, "|" + "---|" * (1 + 2 * len(tasks))]
     for r in rows:
-        label = ", ".join(f"{k}={v}" for k, v in r["settings"].items()) or "defaults"
+        changed = ", ".join(f"{k}={v}" for k, v in r["settings"].items())
+        label = f"{r['name']} (`{changed}`)" if changed else r["name"]
         cells = []
         for t in tasks:
             c = r["tasks"].get(t)
