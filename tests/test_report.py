@@ -50,11 +50,12 @@ def test_the_report_counts_successes_with_their_interval_and_names_the_commit(
     _write(d, [_record(100000 + i, i < 9, 3.0 + i) for i in range(10)])
     (d / "commit.txt").write_text("0123456789abcdef\n")
     (d / "load.txt").write_text("1000 2.10 99\n1060 1.90 97\n")
-    (d / "bench.json").write_text(json.dumps({"workloads": {"tampc/push-high/first": {
-        "paired": {"steps": [200_000.0], "one_thread_s": [1.0]}}}}))
+    paired = {"steps": [200_000.0], "one_thread_s": [1.0]}
+    (d / "bench.json").write_text(json.dumps({
+        "machine": {"cpus": 2}, "workloads": {"tampc/push-high/first": {"paired": paired}}}))
     text = report(d)
     assert "10 episodes, evaluation seeds 100000-100009, commit 0123456" in text
-    assert "load average 2.0 (max 2.1)" in text and "busy 98%" in text
+    assert "load average 2.0 (max 2.1) on 2 cores" in text and "busy 98%" in text
     row = next(line for line in text.splitlines() if line.startswith("| push-high"))
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert cells[4] == "90% [60, 98]"  # 9 of 10, Wilson

@@ -94,8 +94,11 @@ def load_line(d: Path) -> str:
     load = np.array([float(r[1]) for r in rows])
     busy = np.array([float(r[2]) for r in rows])
     minutes = (int(rows[-1][0]) - int(rows[0][0])) / 60 + 0.5
+    bench = d / "bench.json"
+    cpus = json.loads(bench.read_text())["machine"].get("cpus") if bench.exists() else None
+    cores = f" on {cpus} cores" if cpus else ""
     return (f"machine load while it ran ({minutes:.0f} min sampled): 1-min load average "
-            f"{load.mean():.1f} (max {load.max():.1f}) on 2 cores, CPU busy {busy.mean():.0f}%; "
+            f"{load.mean():.1f} (max {load.max():.1f}){cores}, CPU busy {busy.mean():.0f}%; "
             f"the sweep's own two episodes at a time are most of it")
 
 
