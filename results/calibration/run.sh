@@ -28,5 +28,8 @@ for name in true_b005 true_b010 lab; do
   [ -f $OUT/$name.json ] && continue  # already calibrated
   .venv/bin/tamp calibrate runs/calibration/$name/*.mcap --out $OUT/$name.json > $OUT/$name.txt
 done
+. results/sweeplib.sh
+resume $OUT/closing_the_loop
 .venv/bin/tamp sweep --tasks push-high --planners tampc --realities lab --scenes 20 \
   --levels $OUT/lab.json,none,high --out $OUT/closing_the_loop
+keep $OUT/closing_the_loop
