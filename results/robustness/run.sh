@@ -10,5 +10,5 @@ resume $D
 bench $D tampc/push-low/first,tampc/push-high/first,uampc/push-high/first,mpc/push-high/first
 start_load_log $D
 $T sweep --tasks push-low,push-high --planners tampc,uampc,mpc --levels medium \
-  --realities exact,mild,lab --scenes "${SCENES:-20}" --first-seed 100000 --workers 2 --out $D
+  --realities exact,mild,lab --scenes "${SCENES:-20}" --first-seed 100000 --workers "${WORKERS:-2}" --out $D
 keep $D
