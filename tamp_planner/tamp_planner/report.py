@@ -99,7 +99,7 @@ def load_line(d: Path) -> str:
     cores = f" on {cpus} cores" if cpus else ""
     return (f"machine load while it ran ({minutes:.0f} min sampled): 1-min load average "
             f"{load.mean():.1f} (max {load.max():.1f}){cores}, CPU busy {busy.mean():.0f}%; "
-            f"the sweep's own two episodes at a time are most of it")
+            f"the sweep's own episodes count in it")
 
 
 def _seed_range(records: list[dict]) -> str:
