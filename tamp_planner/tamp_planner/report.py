@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .study import _wilson95, summarize
+from .study import _ci95, _wilson95, parse_records, summarize
 from .study import plot as study_plot
 
 #: The sensitivity study's settings, in the order of its table (directory names).
@@ -38,18 +38,15 @@ def load_records(d: Path) -> list[dict]:
     results.jsonl a sweep is writing (a torn last line ignored). Raises ReportError."""
     gz, raw = d / "results.jsonl.gz", d / "results.jsonl"
     if gz.exists():
-        text = gzip.decompress(gz.read_bytes()).decode()
-    elif raw.exists():
-        text = raw.read_text()
-    else:
-        raise ReportError(f"{d}: no results.jsonl.gz or results.jsonl")
-    records = []
-    for line in text.splitlines():
-        try:
-            records.append(json.loads(line))
-        except json.JSONDecodeError:
-            continue
-    return records
+        return parse_records(gzip.decompress(gz.read_bytes()).decode())
+    if raw.exists():
+        return parse_records(raw.read_text())
+    raise ReportError(f"{d}: no results.jsonl.gz or results.jsonl")
+
+
+def _has_results(d: Path) -> bool:
+    """Whether d holds a study's records (committed or being written)."""
+    return (d / "results.jsonl.gz").exists() or (d / "results.jsonl").exists()
 
 
 def bench_rates(d: Path) -> dict[str, float]:
@@ -146,8 +143,7 @@ def study_table(records: list[dict], rates: dict[str, float]) -> str:
 def sensitivity_rows(d: Path) -> list[dict]:
     """Per setting directory of d (in SENSITIVITY_ORDER, then by name): its settings and,
     per task, the episodes, successes and total times."""
-    dirs = [p for p in d.iterdir() if p.is_dir() and
-            ((p / "results.jsonl.gz").exists() or (p / "results.jsonl").exists())]
+    dirs = [p for p in d.iterdir() if p.is_dir() and _has_results(p)]
     rank = {name: i for i, name in enumerate(SENSITIVITY_ORDER)}
     dirs.sort(key=lambda p: (rank.get(p.name, len(rank)), p.name))
     rows = []
@@ -182,9 +178,8 @@ def sensitivity_table(rows: list[dict]) -> str:
                 continue
             lo, hi = _wilson95(c["k"], c["n"])
             times = np.array(c["times"])
-            ci = 1.96 * times.std(ddof=1) / math.sqrt(len(times)) if len(times) > 1 else 0.0
             cells += [f"{c['k']}/{c['n']} [{100 * lo:.0f}, {100 * hi:.0f}]%",
-                      f"{times.mean():.1f} ± {ci:.1f}"]
+                      f"{times.mean():.1f} ± {_ci95(times):.1f}"]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -210,7 +205,7 @@ def plot_sensitivity(rows: list[dict], out: Path) -> Path:
         axes[0, j].errorbar(x, rate, yerr=[below, above], fmt="o", capsize=3)
         times = [np.array(c["times"]) for c in cells]
         mean = [t.mean() if len(t) else math.nan for t in times]
-        err = [1.96 * t.std(ddof=1) / math.sqrt(len(t)) if len(t) > 1 else 0.0 for t in times]
+        err = [_ci95(t) for t in times]
         axes[1, j].errorbar(x, mean, yerr=err, fmt="o", capsize=3, color="tab:orange")
         axes[0, j].set_title(f"{task}: TAMPC at medium")
         axes[0, j].set_ylabel("success rate (%)")
@@ -230,7 +225,7 @@ def plot(d: Path) -> list[Path]:
     """Redraw a study's figures into d: Fig. 7's success_rate.png and total_time.png, or
     a sensitivity study's sensitivity.png. Raises ReportError if d holds no study."""
     d = Path(d)
-    if (d / "results.jsonl.gz").exists() or (d / "results.jsonl").exists():
+    if _has_results(d):
         return study_plot(summarize(load_records(d)), d)
     rows = sensitivity_rows(d) if d.is_dir() else []
     if not rows:
@@ -243,7 +238,7 @@ def report(d: Path) -> str:
     d = Path(d)
     if not d.is_dir():
         raise ReportError(f"{d}: not a directory")
-    if (d / "results.jsonl.gz").exists() or (d / "results.jsonl").exists():
+    if _has_results(d):
         records = load_records(d)
         if not records:
             raise ReportError(f"{d}: no records")

@@ -98,10 +98,13 @@ def run_job(job: Job, nthread: int | None = None,
 
 def load_results(path: Path) -> list[dict]:
     """Records of a results.jsonl; a torn last line (killed mid-write) is ignored."""
-    if not path.exists():
-        return []
+    return parse_records(path.read_text()) if path.exists() else []
+
+
+def parse_records(text: str) -> list[dict]:
+    """The records of a results.jsonl's text; a torn line (killed mid-write) is ignored."""
     records = []
-    for line in path.read_text().splitlines():
+    for line in text.splitlines():
         try:
             records.append(json.loads(line))
         except json.JSONDecodeError:
