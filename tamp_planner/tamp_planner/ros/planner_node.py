@@ -138,6 +138,7 @@ class PlannerNode(Node):
         self.create_timer(0.5, self._publish_status)
         self.create_timer(0.1, self._publish_scene)
         self._publish_scene()  # the scene at its start poses, before any pose is heard
+        self._publish_status()  # 'waiting' from the start: a recording holds it in its first chunk
         self.execution = TopicExecution(
             self.world, self.cfg, self.observer, self._now, self._set_command,
             lambda: self._finger, lambda reason: self._set_status(reason=reason),
