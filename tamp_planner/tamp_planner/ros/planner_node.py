@@ -6,8 +6,9 @@ Subscribes to /optitrack/<body>/pose for every object of the scene and to /ur5/t
 execution side: once the objects are at rest it syncs its MuJoCo planning world from
 them, decides, streams the chosen velocity on /tamp/cmd_vel for dt, then zero, waits
 t_rest and repeats until success, failure or the time limit. It publishes /tamp/plan
-(MarkerArray), /tamp/status (DiagnosticArray) and /tamp/scene (MarkerArray: the table,
-safe zone, goal, objects and gripper at their latest poses, 10 Hz); the final status
+(MarkerArray), /tamp/status (DiagnosticArray: at start, every 0.5 s and on each change)
+and /tamp/scene (MarkerArray: the table, safe zone, goal, objects and gripper at their
+latest poses, 10 Hz); the final status
 carries the episode's `EpisodeResult` as JSON (value `result`).
 
 Threads: the episode loop runs in a thread of its own, and the next decision is prepared
