@@ -42,6 +42,10 @@ def test_a_wait_is_scaled_by_the_work_it_did_at_the_bench_rate() -> None:
     assert rate_for(rates, "mpc", "push-low") == 2.0  # the planner's own, on push-high
     assert rate_for(rates, "uampc", "push-high") == 1.0  # TAMPC's, on the task
     assert rate_for(rates, "uampc", "clutter") is None
+    rates["tampc/clutter/first"] = 0.1  # clutter's steps, not UAMPC's push-high batching
+    rates["uampc/push-high/first"] = 1.5
+    assert rate_for(rates, "uampc", "clutter") == 0.1
+    assert rate_for(rates, "uampc", "push-L") == 1.5
 
 
 def test_the_report_counts_successes_with_their_interval_and_names_the_commit(
@@ -49,13 +53,16 @@ def test_the_report_counts_successes_with_their_interval_and_names_the_commit(
     d = tmp_path / "study"
     _write(d, [_record(100000 + i, i < 9, 3.0 + i) for i in range(10)])
     (d / "commit.txt").write_text("0123456789abcdef\n")
-    (d / "load.txt").write_text("1000 2.10 99\n1060 1.90 97\n")
+    samples = [(1000, 2.1, 99), (1030, 1.9, 97), (1060, 2.0, 98), (1090, 2.0, 98),
+               (9000, 2.1, 99), (9030, 1.9, 97), (9060, 2.0, 98)]  # resumed after a gap
+    (d / "load.txt").write_text("".join(f"{t} {a:.2f} {b}\n" for t, a, b in samples))
     paired = {"steps": [200_000.0], "one_thread_s": [1.0]}
     (d / "bench.json").write_text(json.dumps({
         "machine": {"cpus": 2}, "workloads": {"tampc/push-high/first": {"paired": paired}}}))
     text = report(d)
     assert "10 episodes, evaluation seeds 100000-100009, commit 0123456" in text
     assert "load average 2.0 (max 2.1) on 2 cores" in text and "busy 98%" in text
+    assert "(3 min sampled)" in text  # 7 samples 30 s apart; the gap between parts not
     row = next(line for line in text.splitlines() if line.startswith("| push-high"))
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert cells[4] == "90% [60, 98]"  # 9 of 10, Wilson

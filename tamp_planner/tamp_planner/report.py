@@ -61,10 +61,12 @@ def bench_rates(d: Path) -> dict[str, float]:
 
 
 def rate_for(rates: dict[str, float], planner: str, task: str) -> float | None:
-    """The bench throughput (steps/s) for a planner on a task: its own workload, else the
-    same planner on push-high, else TAMPC on the task; None if the bench has none."""
-    for name in (f"{planner}/{task}/first", f"{planner}/push-high/first",
-                 f"tampc/{task}/first"):
+    """The bench throughput (steps/s) for a planner on a task: its own workload; else, on
+    a push task (one object: the planner's batching sets the rate), the same planner on
+    push-high, then TAMPC on the task; else (clutter: its 6-10x costlier steps set it)
+    TAMPC on the task only. None if the bench has none."""
+    proxies = [f"{planner}/push-high/first"] if task.startswith("push") else []
+    for name in (f"{planner}/{task}/first", *proxies, f"tampc/{task}/first"):
         if name in rates:
             return rates[name]
     return None
@@ -81,8 +83,12 @@ def implied_wait(record: dict, rate: float) -> float:
     return total
 
 
+LOAD_PERIOD_S = 30  #: s between load.txt samples (results/sweeplib.sh)
+
+
 def load_line(d: Path) -> str:
-    """How loaded the machine was while the study ran, from d/load.txt."""
+    """How loaded the machine was while the study ran, from d/load.txt (its minutes: the
+    sampled time, without the gaps between the runs of a sweep resumed in parts)."""
     path = d / "load.txt"
     rows = [line.split() for line in path.read_text().splitlines()] if path.exists() else []
     rows = [r for r in rows if len(r) == 3]
@@ -90,7 +96,9 @@ def load_line(d: Path) -> str:
         return "machine load: not recorded"
     load = np.array([float(r[1]) for r in rows])
     busy = np.array([float(r[2]) for r in rows])
-    minutes = (int(rows[-1][0]) - int(rows[0][0])) / 60 + 0.5
+    t = np.array([int(r[0]) for r in rows])
+    gaps = np.diff(t)  # a sweep resumed in parts has gaps between its runs: not counted
+    minutes = (gaps[gaps <= 2 * LOAD_PERIOD_S].sum() + LOAD_PERIOD_S) / 60
     bench = d / "bench.json"
     cpus = json.loads(bench.read_text())["machine"].get("cpus") if bench.exists() else None
     cores = f" on {cpus} cores" if cpus else ""
