@@ -347,6 +347,10 @@ def _wilson95(successes: int, n: int) -> tuple[float, float]:
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
+PLOT_DODGE_B = 0.0015  #: sideways offset between a plot's lines, in units of b
+MARKERS = "os^Dv<>"
+
+
 def plot(rows: list[dict], out: Path) -> list[Path]:
     """The paper's Fig. 7: success rate and total time against the uncertainty level, one
     panel per task, one line per planner, 95% intervals as error bars. Returns the PNGs."""
@@ -362,13 +366,15 @@ def plot(rows: list[dict], out: Path) -> list[Path]:
     for name, ylabel in (("success_rate", "success rate (%)"), ("total_time", "total time (s)")):
         fig, axes = plt.subplots(1, len(tasks), figsize=(5 * len(tasks), 3.6), squeeze=False)
         for ax, task in zip(axes[0], tasks, strict=True):
-            for planner, reality in lines:
+            for i, (planner, reality) in enumerate(lines):
                 cell = sorted((r for r in rows if r["task"] == task and r["planner"] == planner
                                and r.get("reality", "exact") == reality),
                               key=lambda r: r["uncertainty_b"])
                 if not cell:
                     continue
-                b = [r["uncertainty_b"] for r in cell]
+                # dodged sideways, so that equal lines (MPC and UAMPC at 100%) both show
+                dx = (i - (len(lines) - 1) / 2) * PLOT_DODGE_B
+                b = [r["uncertainty_b"] + dx for r in cell]
                 if name == "success_rate":
                     y = [100 * r["success_rate"] for r in cell]
                     ci = [_wilson95(round(r["success_rate"] * r["episodes"]), r["episodes"])
@@ -379,7 +385,13 @@ def plot(rows: list[dict], out: Path) -> list[Path]:
                     y = [r["mean_total_time_s"] for r in cell]
                     err = [r["total_time_ci95_s"] for r in cell]
                 label = planner.upper() + (f" ({Path(reality).stem})" if several else "")
-                ax.errorbar(b, y, yerr=err, marker="o", capsize=3, label=label)
+                ax.errorbar(b, y, yerr=err, marker=MARKERS[i % len(MARKERS)], capsize=3,
+                            label=label)
+            levels = sorted({r["uncertainty_b"] for r in rows if r["task"] == task})
+            ax.set_xticks(levels)  # the levels themselves, not the dodged positions
+            if len(levels) == 1:
+                half = (len(lines) / 2 + 1) * PLOT_DODGE_B  # every dodged line inside
+                ax.set_xlim(levels[0] - half, levels[0] + half)
             ax.set_title(task)
             ax.set_xlabel("uncertainty level b")
             ax.set_ylabel(ylabel)
