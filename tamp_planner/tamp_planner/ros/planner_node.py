@@ -8,8 +8,8 @@ them, decides, streams the chosen velocity on /tamp/cmd_vel for dt, then zero, w
 t_rest and repeats until success, failure or the time limit. It publishes /tamp/plan
 (MarkerArray), /tamp/status (DiagnosticArray: at start, every 0.5 s and on each change)
 and /tamp/scene (MarkerArray: the table, safe zone, goal, objects and gripper at their
-latest poses, 10 Hz); the final status
-carries the episode's `EpisodeResult` as JSON (value `result`).
+latest poses, 10 Hz); the final status carries the episode's `EpisodeResult` as JSON
+(value `result`).
 
 Threads: the episode loop runs in a thread of its own, and the next decision is prepared
 in another while an action runs (`tamp_planner.lookahead`); a single executor thread
