@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from tamp_planner.cli import main
-from tamp_planner.report import ReportError, implied_wait, rate_for, report
+from tamp_planner.report import ReportError, implied_wait, percent, rate_for, report
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -66,6 +66,7 @@ def test_the_report_counts_successes_with_their_interval_and_names_the_commit(
     row = next(line for line in text.splitlines() if line.startswith("| push-high"))
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert cells[4] == "90% [60, 98]"  # 9 of 10, Wilson
+    assert (percent(199, 200), percent(194, 200), percent(26, 30)) == ("99.5%", "97%", "86.7%")
     assert cells[6] == "7.5 ± 1.9"  # mean 3..12 s, normal 95% interval
     assert cells[8] == "0.25"  # every episode's waits at the bench's 200,000 steps/s
     assert cells[9] == "60,000"

@@ -119,6 +119,13 @@ def _header(d: Path, records: list[dict]) -> str:
     return f"{len(records)} episodes, {_seed_range(records)}, commit {commit}; {load_line(d)}."
 
 
+def percent(k: int, n: int) -> str:
+    """k of n as a percentage, whole where it is whole ("97%"), else to 0.1 ("99.5%": 199
+    of 200 must not read as 100%)."""
+    p = 100 * k / n
+    return f"{p:.0f}%" if abs(p - round(p)) < 1e-9 else f"{p:.1f}%"
+
+
 def study_table(records: list[dict], rates: dict[str, float]) -> str:
     """One row per task, planner and level: success with its 95% Wilson interval, total
     time with its 95% interval, the robot's wait (wall-clock, and at the bench's rate)."""
@@ -141,7 +148,7 @@ def study_table(records: list[dict], rates: dict[str, float]) -> str:
         reality = f"{Path(row['reality']).stem} | " if several else ""
         lines.append(
             f"| {row['task']} | {row['level']} ({row['uncertainty_b']:g}) | {row['planner']} | "
-            f"{reality}{n} | {100 * k / n:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}] | "
+            f"{reality}{n} | {percent(k, n)} [{100 * lo:.0f}, {100 * hi:.0f}] | "
             f"{row['mean_actions']:.1f} | {row['mean_total_time_s']:.1f} ± "
             f"{row['total_time_ci95_s']:.1f} | {row['mean_planning_time_s']:.2f} | {implied} | "
             f"{f'{int(np.median(steps)):,}' if steps else '–'} |")
@@ -262,5 +269,6 @@ def report(d: Path) -> str:
             "\n\n" + sensitivity_table(rows))
 
 
-__all__ = ["ReportError", "bench_rates", "implied_wait", "load_records", "plot", "plot_sensitivity",
-           "rate_for", "report", "sensitivity_rows", "sensitivity_table", "study_table"]
+__all__ = ["ReportError", "bench_rates", "implied_wait", "load_records", "percent", "plot",
+           "plot_sensitivity", "rate_for", "report", "sensitivity_rows", "sensitivity_table",
+           "study_table"]
