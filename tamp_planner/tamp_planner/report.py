@@ -134,10 +134,12 @@ def study_table(records: list[dict], rates: dict[str, float]) -> str:
              "episodes | success (95% CI) | actions | total time (s, ±95% CI) | "
              "robot waited (s) | at bench rate (s) | steps/decision (median) |",
              "|" + "---|" * (11 if several else 10)]
+    cells: dict[tuple[str, str, str, str], list[dict]] = {}  # grouped once, as summarize
+    for r in records:
+        key = (r["task"], r["planner"], r["level"], r.get("reality", "exact"))
+        cells.setdefault(key, []).append(r)
     for row in summarize(records):
-        cell = (row["task"], row["planner"], row["level"], row["reality"])
-        rs = [r for r in records
-              if (r["task"], r["planner"], r["level"], r.get("reality", "exact")) == cell]
+        rs = cells[(row["task"], row["planner"], row["level"], row["reality"])]
         k, n = sum(r["success"] for r in rs), len(rs)
         lo, hi = _wilson95(k, n)
         rate = rate_for(rates, row["planner"], row["task"])
