@@ -169,15 +169,19 @@ def _executable(name: str) -> str:
     return found
 
 
+def sim_time(args: argparse.Namespace) -> bool:
+    """Whether the run's nodes go by the sim bridge's /clock (sim, off real time)."""
+    return args.robot == "sim" and args.real_time_factor != 1.0
+
+
 def node_commands(args: argparse.Namespace, scene_file: Path) -> dict[str, list[str]]:
     """name -> command line of the execution node and the planner node."""
-    sim_time = args.robot == "sim" and args.real_time_factor != 1.0
     settings = [("-p", item.replace("=", ":=", 1)) for item in args.param]
     physics = [pair for pair in settings if pair[1].startswith("physics.")]
     planner = [_executable("tamp-planner-node"), "--ros-args",
                "-p", f"scene_file:={scene_file}", "-p", f"planner:={args.planner}",
                "-p", f"uncertainty:={args.uncertainty}", "-p", f"seed:={args.seed}",
-               "-p", f"use_sim_time:={str(sim_time).lower()}",
+               "-p", f"use_sim_time:={str(sim_time(args)).lower()}",
                "-p", f"await_recorder:={RECORDER_NODE}",
                *(word for pair in settings for word in pair)]
     if args.robot == "sim":  # the same seed: its execution streams (tamp_planner.streams)
@@ -211,14 +215,17 @@ class Watch:
 
 
 class Supervisor:
-    """A small rclpy node: watches /tamp/status and can stop the gripper itself."""
+    """A small rclpy node: watches /tamp/status and can stop the gripper itself. With
+    sim_time its clock is the bridge's /clock, so that its commands are stamped on the
+    clock the bridge checks them against."""
 
-    def __init__(self, domain: int) -> None:
+    def __init__(self, domain: int, sim_time: bool = False) -> None:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
+        from rclpy.parameter import Parameter
         from rclpy.signals import SignalHandlerOptions
         from std_msgs.msg import Float64
 
@@ -229,7 +236,8 @@ class Supervisor:
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain,
                    signal_handler_options=SignalHandlerOptions.NO)
-        self.node = Node("tamp_bringup", context=self.context, enable_rosout=False)
+        self.node = Node("tamp_bringup", context=self.context, enable_rosout=False,
+                         parameter_overrides=[Parameter("use_sim_time", value=sim_time)])
         self.cmd_pub = self.node.create_publisher(interface.TwistStamped, interface.CMD_VEL,
                                                   interface.COMMAND_QOS)
         self._float = Float64
@@ -551,7 +559,7 @@ def run(args: argparse.Namespace) -> int:
     interrupted = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: interrupted.set())
-    sup = Supervisor(lock.domain)
+    sup = Supervisor(lock.domain, sim_time(args))
     stack = Stack(args, node_env(lock.domain), sup, interrupted)
     codes = []
     try:

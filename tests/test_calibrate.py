@@ -10,6 +10,7 @@ at 50 Hz while an action runs, the final status.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 from pathlib import Path
 
@@ -17,6 +18,7 @@ import numpy as np
 import pytest
 from test_snapshots_mcap import T0, TYPES, Log, S, _header
 
+from bringup_scripts import mcap_profile
 from tamp_planner.cli import main
 from tamp_planner.episode import run_episode
 from tamp_planner.reality import Reality
@@ -24,41 +26,79 @@ from tamp_planner.tasks import make_scene
 from tamp_planner.world import World
 
 SEEDS = (0, 1, 2, 3)  #: tuning seeds
+CLOCK = "rosgraph_msgs/msg/Clock"
 
 
-def _record(path: Path, seed: int, true_b: float) -> None:
+@functools.lru_cache(maxsize=8)
+def _episode(seed: int, true_b: float) -> tuple:
+    """An in-process push-high episode whose execution world has b = true_b (the planner
+    assumes medium): scene, result, the execution world's states every step, and (sim time
+    s, decision) of each decision."""
     scene = make_scene("push-high", seed)
     steps: list[np.ndarray] = []
     decisions: list = []
     result = run_episode(scene, "tampc", 0.075, seed, reality=Reality("true", b=true_b),
                          on_step=steps.append,
                          on_action=lambda i, d, s: decisions.append((steps[-1][0], d)))
+    return scene, result, steps, decisions
+
+
+def _record(path: Path, seed: int, true_b: float, rate: float = 1.0) -> None:
+    """The recording of `_episode(seed, true_b)`. rate: the sim bridge ran this many times
+    faster than real time, so the log times are wall time and the stamps and /clock (every
+    40 ms of sim time) are sim time."""
+    scene, result, steps, decisions = _episode(seed, true_b)
     world = World(scene)
     TYPES["twist"] = "geometry_msgs/msg/TwistStamped"
     log = Log(path, world)
     log.schemas["twist"] = log.writer.register_msgdef(
-        TYPES["twist"], __import__("bringup_scripts.mcap_profile", fromlist=["x"])
-        .message_definition(TYPES["twist"]))
-    ns = lambda t: T0 + round(t * S)  # noqa: E731
+        TYPES["twist"], mcap_profile.message_definition(TYPES["twist"]))
+    clock = log.writer.register_msgdef(CLOCK, mcap_profile.message_definition(CLOCK))
+    wall = T0 + 7 * S  # (another origin than the sim clock's)
+    ns = lambda t: T0 + round(t * S) if rate == 1.0 else wall + round(t * S / rate)  # noqa: E731
+    sim = lambda t: T0 + round(t * S)  # noqa: E731
     start = world.get_state()
     for k in range(3):
         log.state(ns(-0.08 + 0.04 * k), start)
     starts = [0.0] + [t for t, _ in decisions[:-1]]  # sim time each decision was made
     for state in steps:
         log.state(ns(state[0]), state)
+        if rate != 1.0 and round(state[0] / 0.005) % 8 == 0:
+            log.writer.write_message("/clock", clock, {"clock": _header(sim(state[0]))[
+                "stamp"]}, log_time=ns(state[0]))
     ends = [t for t, _ in decisions]
     for t0, t1, (_, decision) in zip(starts, ends, decisions, strict=True):
         log.plan(ns(t0))
         for j in range(int((t1 - t0) / 0.02)):  # 50 Hz: the action for dt = 0.5 s, then 0
-            t = ns(t0 + 0.02 * j)
+            t = t0 + 0.02 * j
             vx, vy, wz = (float(v) for v in decision.action[:3]) if j < 25 else (0.0,) * 3
             log.writer.write_message("/tamp/cmd_vel", log.schemas["twist"], {
-                "header": _header(t), "twist": {"linear": {"x": vx, "y": vy, "z": 0.0},
-                                                "angular": {"x": 0.0, "y": 0.0, "z": wz}}},
-                log_time=t)
+                "header": _header(sim(t)), "twist": {"linear": {"x": vx, "y": vy, "z": 0.0},
+                                                     "angular": {"x": 0.0, "y": 0.0, "z": wz}}},
+                log_time=ns(t))
     log.status(ns(steps[-1][0] + 0.01), "success" if result.success else "failed")
     log.close()
     path.with_suffix(".scene.yaml").write_text(scene.to_yaml())
+
+
+def _calibrate(runs: list[Path], out: Path, capsys) -> dict:
+    capsys.readouterr()
+    assert main(["calibrate", *map(str, runs), "--out", str(out), "--json"]) == 0
+    return json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+
+
+def test_a_recording_three_times_faster_than_real_time_calibrates_the_same(
+        tmp_path: Path, capsys) -> None:
+    """The same episode recorded at real time and by a bridge at real_time_factor 3 (its
+    actions a third as long in log time, /clock in sim time): the same actions, the same
+    b, as the physics happened in sim time."""
+    real, fast = tmp_path / "real.mcap", tmp_path / "fast.mcap"
+    _record(real, 0, 0.1)
+    _record(fast, 0, 0.1, rate=3.0)
+    a = _calibrate([real], tmp_path / "real.json", capsys)
+    b = _calibrate([fast], tmp_path / "fast.json", capsys)
+    assert a["n_actions"] == b["n_actions"] >= 3
+    assert b["b"] == pytest.approx(a["b"], rel=1e-3)
 
 
 @pytest.mark.parametrize("true_b", [pytest.param(0.05, marks=pytest.mark.slow), 0.1])

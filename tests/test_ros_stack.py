@@ -21,6 +21,7 @@ from geometry_msgs.msg import PoseStamped, TwistStamped
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.duration import Duration
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from rostools import START_TIMEOUT_S, Probe, Starter, bringup_domain, ros_domain, ros_env
@@ -101,6 +102,41 @@ def test_full_episode_over_ros_succeeds_and_is_recorded(tmp_path: Path) -> None:
     assert {m.text for m in last_scene.markers if m.ns == "objects"} == {
         o.name for o in make_scene("push-low", 3).objects}
     assert {m.header.frame_id for m in last_scene.markers} == {interface.FRAME}
+
+
+def test_bringup_three_times_faster_than_real_time_is_whole_and_calibrates(
+        tmp_path: Path) -> None:
+    """At --real-time-factor 3 every node goes by the bridge's /clock: no command is
+    stamped on another clock (the bridge ignores none), each action holds dt x 50 Hz
+    commands of sim time (the recording check passes: exit 0, not 4), and `tamp calibrate`
+    reads the actions in sim time."""
+    mcap = tmp_path / "run.mcap"
+    done = subprocess.run(BRINGUP + ["--robot", "sim", "--task", "push-high", "--seed", "5",
+                                     "--real-time-factor", "3", "--record", str(mcap),
+                                     "--domain", bringup_domain(61), "--json"],
+                          capture_output=True, text=True, timeout=240, env=ros_env(61))
+    assert done.returncode == 0, done.stdout + done.stderr
+    summary = json.loads(done.stdout.strip().splitlines()[-1])
+    assert summary["success"] and summary["recording"] == [] and summary["n_actions"] >= 1
+    exit_line = next(line for line in done.stderr.splitlines() if "commands clamped" in line)
+    assert " 0 ignored," in exit_line, exit_line
+    assert "ignored cmd_vel" not in done.stderr
+    # the commands are stamped in sim time, which the recording's /clock carries
+    clock, stamps = [], []
+    with mcap.open("rb") as f:
+        for _s, channel, _m, msg in make_reader(f, decoder_factories=[
+                DecoderFactory()]).iter_decoded_messages(topics=["/clock", interface.CMD_VEL]):
+            t = msg.clock if channel.topic == "/clock" else msg.header.stamp
+            (clock if channel.topic == "/clock" else stamps).append(t.sec + 1e-9 * t.nanosec)
+    assert clock and stamps and max(stamps) <= max(clock) + 1.0
+    assert sum(1 for t in stamps if t > 0) / (max(stamps) - min(t for t in stamps if t > 0)
+                                              ) == pytest.approx(50.0, rel=0.2)
+    cal = subprocess.run([sys.executable, "-m", "tamp_planner.cli", "calibrate", str(mcap),
+                          "--out", str(tmp_path / "cal.json"), "--json"],
+                         capture_output=True, text=True, timeout=240)
+    assert cal.returncode == 0, cal.stderr
+    result = json.loads(cal.stdout.strip().splitlines()[-1])
+    assert result["n_actions"] >= 1 and math.isfinite(result["b"]), result
 
 
 def test_planner_killed_mid_action_the_bridge_stops_the_gripper(tmp_path: Path, procs: Starter,
@@ -207,19 +243,28 @@ def test_bad_motion_capture_gives_zero_command_and_a_reason(tmp_path: Path, proc
 
 def test_a_10_khz_burst_of_poses_leaves_the_planner_commanding(tmp_path: Path, procs: Starter,
                                                                probe_on) -> None:
+    """Under a 10 kHz burst of poses the planner still streams 50 commands/s. They are
+    counted by their stamps (the planner's clock) from a subscription deep enough to hold
+    them: the probe itself publishes the burst, and a depth-1 subscription of its busy
+    executor loses commands the planner did send (seen: 28/s counted, 50/s sent)."""
     scene = _scene_file(tmp_path, "push-low", 3)
     probe = probe_on(65)
-    probe.listen(TwistStamped, interface.CMD_VEL, interface.COMMAND_QOS)
+    probe.listen(TwistStamped, interface.CMD_VEL, QoSProfile(
+        depth=1000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST))
     mocap = FakeMocap(probe, scene)
     mocap.mode = "burst"
     planner = procs(PLANNER + _ros_args(scene_file=scene, planner="mpc"), 65, "planner")
     _wait(lambda: any(abs(m.twist.linear.y) > 0 for _, m in probe.messages(interface.CMD_VEL)),
           "a non-zero command under the burst", timeout_s=60)
     t0, sent0 = time.monotonic(), mocap.sent
-    time.sleep(2.0)
-    got = probe.messages(interface.CMD_VEL, t0)
-    print(f"{len(got) / 2.0:.0f} commands/s under {(mocap.sent - sent0) / 2.0:.0f} poses/s")
-    assert planner.poll() is None and len(got) > 0.8 * 50 * 2.0
+    time.sleep(2.5)
+    sent = mocap.sent - sent0
+    time.sleep(0.5)  # the last of the window's commands arrive
+    stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+              for _, m in probe.messages(interface.CMD_VEL, t0)]
+    window = [t for t in stamps if stamps[0] <= t < stamps[0] + 2.0]
+    print(f"{len(window) / 2.0:.0f} commands/s under {sent / 2.5:.0f} poses/s")
+    assert planner.poll() is None and 45 * 2.0 <= len(window) <= 55 * 2.0
 
 
 @pytest.mark.parametrize(("params", "needle"), [

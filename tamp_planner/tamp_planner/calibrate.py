@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -88,15 +89,51 @@ class Action:
 
 def read_run(path: Path, bodies: list[str]) -> Run:
     """The poses of `bodies` and of the tool, the fingers, the commands, the decisions and
-    the end of a recording (an MCAP file: `_scene_of` checks), up to where it ends."""
+    the end of a recording (an MCAP file: `_scene_of` checks), up to where it ends; its
+    times on the cell's clock (`_cell_clock`)."""
     run = Run(path)
     topics = {f"/optitrack/{b}/pose": b for b in bodies} | {"/ur5/tool_pose": "tool"}
+    clock: list[tuple[float, float]] = []
     for topic, log_time, msg in Recording(path).messages():  # up to where it ends
-        _add(run, topic, log_time * 1e-9, msg, topics)
+        if topic == "/clock":
+            clock.append((log_time * 1e-9, msg.clock.sec + msg.clock.nanosec * 1e-9))
+        else:
+            _add(run, topic, log_time * 1e-9, msg, topics)
+    since, to_cell = _cell_clock(clock)
     for series in (run.fingers, run.commands, *run.poses.values()):
-        series.sort(key=lambda item: item[0])
-    run.plans.sort()
+        series[:] = sorted(((to_cell(t), v) for t, v in series if t >= since),
+                           key=lambda item: item[0])
+    run.plans = sorted(to_cell(t) for t in run.plans if t >= since)
+    run.end = None if run.end is None or run.end < since else to_cell(run.end)
     return run
+
+
+def _cell_clock(clock: list[tuple[float, float]]) -> tuple[float, Callable[[float], float]]:
+    """(since, to_cell): log time (s) -> the cell's time (s), valid from log time since.
+    The identity for a cell in real time. For a sim bridge off real time (it publishes
+    /clock: (log time, clock) pairs here), its sim time, interpolated between /clock
+    messages and extended at the run's rate beyond them: the physics of an action happens
+    in sim time, and 0.5 s of it may be 0.17 s of the recorder's wall clock. A clock that
+    goes back (the bridge reset for this episode of a batch) starts the episode: since is
+    then the log time of the reset, and what came before it was the last episode's."""
+    if len(clock) < 2:
+        return -math.inf, lambda t: t
+    log, sim = (np.array(v) for v in zip(*sorted(clock), strict=True))
+    back = np.flatnonzero(np.diff(sim) < 0.0)
+    since = -math.inf
+    if back.size:
+        start = back[-1] + 1
+        since, log, sim = float(log[start]), log[start:], sim[start:]
+    rate = (sim[-1] - sim[0]) / max(log[-1] - log[0], 1e-9) if len(log) > 1 else 1.0
+
+    def to_cell(t: float) -> float:
+        if t < log[0]:
+            return float(sim[0] + rate * (t - log[0]))
+        if t > log[-1]:
+            return float(sim[-1] + rate * (t - log[-1]))
+        return float(np.interp(t, log, sim))
+
+    return since, to_cell
 
 
 def _add(run: Run, topic: str, t: float, msg, topics: dict[str, str]) -> None:

@@ -14,7 +14,7 @@ latest poses, 10 Hz); the final status carries the episode's `EpisodeResult` as 
 Threads: the episode loop runs in a thread of its own, and the next decision is prepared
 in another while an action runs (`tamp_planner.lookahead`); a single executor thread
 serves the pose callbacks; the 50 Hz command stream has a thread of its own at raised
-priority.
+priority (50 Hz of sim time under use_sim_time, and never slower than 50 Hz of wall time).
 
 Safety: the command stream is zero whenever motion capture is stale (> 0.2 s), not
 finite or missing a body, or its last pose of a body was refused (`interface.pose_problem`:
@@ -74,6 +74,9 @@ from .runner import given_params, run_node
 from .scene_markers import scene_markers
 
 NODE_NAME = "tamp_planner"
+#: how often (wall s) the stream looks at the node clock under use_sim_time: /clock comes
+#: at the bridge's pose rate (120 Hz of sim time)
+_SIM_POLL_S = 0.001
 
 
 @dataclass(frozen=True)
@@ -110,6 +113,7 @@ class PlannerNode(Node):
         self._finger = self.scene.gripper.opening
         self._cmd = np.zeros(NU)
         self._cmd_lock = threading.Lock()
+        self._wake = threading.Event()  #: the command changed: stream it now
         self._status: dict[str, object] = {"state": "waiting", "reason": "no motion capture yet"}
         self._stop = stop
         self._fault: str | None = "no motion capture yet"
@@ -172,22 +176,40 @@ class PlannerNode(Node):
     # --- outputs ---------------------------------------------------------------------------
     def _set_command(self, u: np.ndarray) -> None:
         with self._cmd_lock:
+            changed = not np.array_equal(self._cmd, u)
             self._cmd = np.array(u, dtype=float)
+        if changed:
+            self._wake.set()
 
     def _stream_loop(self, period_s: float) -> None:
-        """Stream the command every period_s (monotonic clock) until the node stops, on a
-        thread of its own at raised priority: a backlog of pose callbacks on the executor
-        (a 10 kHz burst) or the planning beside it cannot thin the stream out, as they did
-        a timer on the executor. A late tick is not made up for with a burst."""
+        """Stream the command every period_s until the node stops, on a thread of its own
+        at raised priority: a backlog of pose callbacks on the executor (a 10 kHz burst)
+        or the planning beside it cannot thin the stream out, as they did a timer on the
+        executor. A new command goes out at once (`_set_command` wakes the loop), so an
+        action starts and ends on the node clock, not up to a period late.
+
+        The period runs on both clocks, whichever comes first: the wall clock (the
+        execution side's watchdog is wall time), and the node clock, which is sim time
+        under use_sim_time. So a bridge running R times faster than real time gets the
+        same commands per second of its time as at real time (period_s / R of wall time
+        apart), and an action of dt holds dt x rate commands whatever R. A late tick is not
+        made up for with a burst."""
         raise_priority()
-        due = time.monotonic()
+        sim_time = bool(self.get_parameter("use_sim_time").value)
+        poll_s = _SIM_POLL_S if sim_time else period_s  # the node clock moves with /clock
+        due_wall, due_node = time.monotonic(), self._now()
         while not self._stop.is_set():
             self._stream()
-            due += period_s
-            now = time.monotonic()
-            if due < now:
-                due = now
-            self._stop.wait(due - now)
+            due_wall, due_node = due_wall + period_s, due_node + period_s
+            due_wall, due_node = max(due_wall, time.monotonic()), max(due_node, self._now())
+            while not self._stop.is_set():
+                left = due_wall - time.monotonic()
+                if left <= 0.0 or (sim_time and self._now() >= due_node):
+                    break
+                if self._wake.wait(min(left, poll_s)):  # a new command: out at once
+                    self._wake.clear()
+                    due_wall, due_node = time.monotonic(), self._now()
+                    break
 
     def _stream(self) -> None:
         """Publish the current command; zero whenever motion capture is not trustworthy."""
