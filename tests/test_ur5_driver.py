@@ -63,8 +63,9 @@ from tamp_ur5_driver.calibration import (
 )
 from tamp_ur5_driver.kinematics import hold_error, speedl_vector, tool_state
 from tamp_ur5_driver.limits import Shaper, clamp_speed, keep_in_workspace, slew
+from tamp_ur5_driver.mocap import BodyPose, MocapStream
 from tamp_ur5_driver.robotiq import opening, speed_register
-from tamp_ur5_driver.runtime import Backoff, CaptureClock
+from tamp_ur5_driver.runtime import Backoff, CaptureClock, Health
 
 ROOT = Path(__file__).resolve().parents[1]
 DRIVER = [sys.executable, "-m", "tamp_ur5_driver.driver_node"]
@@ -290,6 +291,31 @@ def test_capture_clock_stamps_the_capture_not_the_arrival() -> None:
         errors.append(clock.stamp(capture, arrival, latency_s=0.020) - (offset + capture))
     assert max(errors[60:]) < 0.0005 and min(errors) > 0.0
     assert abs(clock.stamp(0.0, offset + 1.0) - (offset + 1.0)) < 1e-9  # source restarted
+
+
+def test_frames_before_motives_server_info_are_a_failed_connect_not_a_dead_stream() -> None:
+    """Motive loses the answer to the first connect but subscribes the client on its
+    keep-alives, so frames come before any server info (as when Motive came back while the
+    driver reconnected): natnet's parser raises TypeError out of connect(). The stream
+    counts it a failed attempt, reconnects, and the body's poses come out."""
+    cal = parse_calibration(CALIBRATION)
+    poses: list[BodyPose] = []
+    health = Health("mocap")
+    stop = threading.Event()
+    with FakeNatNetServer({"object": mocap_body(0.1, 0.05, 0.03, 0.2)}) as motive:
+        motive.lose_connects = 1
+        stream = MocapStream(HOST, cal.mocap, cal.table_from_mocap, poses.append, health,
+                             lambda: None)
+        thread = threading.Thread(target=stream.run, args=(stop,), daemon=True)
+        thread.start()
+        try:
+            wait_until(lambda: len(poses) >= 10, "poses after the lost connect", 10.0)
+        finally:
+            stop.set()
+            thread.join(timeout=5.0)
+    assert motive.lose_connects == 0 and health.snapshot()[1] == "streaming"
+    assert poses[-1].name == "object"
+    assert np.allclose(poses[-1].position, (0.1, 0.05, 0.03), atol=1e-6)
 
 
 def test_robotiq_register_mappings_and_backoff() -> None:

@@ -3,11 +3,12 @@
 A lab PC runs Motive, a viewer and a browser beside the stack. This runs the default
 suite's ROS and driver test files `--idle` times on the machine as it is, then `--runs`
 times with `stress-ng --cpu N` (N = the core count, normal priority) running beside them,
-and reports every run's failures and the stop latencies the tests record
+then `--pairs` times two runs of the driver tests at once, 2 s apart, and reports every
+run's failures and the stop latencies the tests record
 (`record_property`: speedStop after silence, the gripper's hold, the RTDE watchdog after a
 driver SIGKILL, the bridge's watchdog, the planner's SIGKILL), idle beside loaded.
 
-Run: .venv/bin/python tests/under_load.py [--runs 5] [--idle 1] [--out results/load]
+Run: .venv/bin/python tests/under_load.py [--runs 5] [--idle 1] [--pairs 1] [--out results/load]
 Writes OUT/runs.jsonl (one line per run, appended as each ends) and OUT/summary.md.
 Exit 0 when every run passed, 1 when one failed, 2 on bad arguments or no stress-ng.
 """
@@ -29,6 +30,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 FILES = ["tests/test_ur5_driver.py", "tests/test_ros_stack.py", "tests/test_sim_bridge.py",
          "tests/test_recording.py", "tests/test_record_replay.py"]
+PAIR_FILES = ["tests/test_ur5_driver.py"]  #: run twice at once by --pairs
+PAIR_GAP_S = 2.0  #: the second run of a pair starts this long after the first
 
 
 def junit_results(path: Path) -> tuple[list[str], dict[str, list[float]], int]:
@@ -54,6 +57,23 @@ def cpu_times() -> tuple[int, int]:
     return sum(fields) - idle, sum(fields)
 
 
+def _pytest(files: list[str], xml: Path) -> subprocess.Popen:
+    """A pytest run of the default suite's tests of `files`, its report in `xml`."""
+    return subprocess.Popen([sys.executable, "-m", "pytest", "-q", "-m", "not slow",
+                             "-p", "no:cacheprovider", "-o", "junit_family=xunit1",
+                             f"--junitxml={xml}", *files],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def _result(label: str, hogs: int, proc: subprocess.Popen, out: str, xml: Path, t0: float,
+            busy: int) -> dict:
+    failed, figures, n = junit_results(xml) if xml.exists() else (["(no report)"], {}, 0)
+    if proc.returncode and not failed:
+        failed = [f"pytest exit {proc.returncode}: {out[-500:]}"]
+    return {"run": label, "hogs": hogs, "tests": n, "failed": failed,
+            "wall_s": round(time.monotonic() - t0, 1), "cpu_busy_pct": busy, "figures": figures}
+
+
 def one_run(label: str, hogs: int, files: list[str]) -> dict:
     """One pytest run of `files`, with `hogs` stress-ng CPU workers beside it (0: none)."""
     xml = Path(tempfile.mkdtemp()) / f"{label}.xml"
@@ -62,31 +82,44 @@ def one_run(label: str, hogs: int, files: list[str]) -> dict:
               if hogs else None)
     (busy0, total0), t0 = cpu_times(), time.monotonic()
     try:
-        proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-m", "not slow",
-                               "-p", "no:cacheprovider", "-o", "junit_family=xunit1",
-                               f"--junitxml={xml}", *files],
-                              cwd=ROOT, capture_output=True, text=True)
+        proc = _pytest(files, xml)
+        out, _ = proc.communicate()
     finally:
         if stress is not None:
             stress.terminate()
             stress.wait(timeout=10)
     busy1, total1 = cpu_times()
     busy = round(100 * (busy1 - busy0) / max(1, total1 - total0))
-    failed, figures, n = junit_results(xml) if xml.exists() else (["(no report)"], {}, 0)
-    if proc.returncode and not failed:
-        failed = [f"pytest exit {proc.returncode}: {proc.stdout[-500:]}"]
-    return {"run": label, "hogs": hogs, "tests": n, "failed": failed,
-            "wall_s": round(time.monotonic() - t0, 1), "cpu_busy_pct": busy, "figures": figures}
+    return _result(label, hogs, proc, out, xml, t0, busy)
+
+
+def pair_run(label: str, files: list[str], gap_s: float = PAIR_GAP_S) -> list[dict]:
+    """Two pytest runs of `files` at once, the second started gap_s after the first (two
+    users, or two CI jobs, on one machine: each is the other's load). One record each,
+    `hogs` 0 and `pair` set."""
+    tmp = Path(tempfile.mkdtemp())
+    busy0, total0 = cpu_times()
+    procs = []
+    for k in range(2):
+        if k:
+            time.sleep(gap_s)
+        procs.append((_pytest(files, tmp / f"{label}-{k}.xml"), time.monotonic()))
+    outs = [proc.communicate()[0] for proc, _ in procs]
+    busy1, total1 = cpu_times()
+    busy = round(100 * (busy1 - busy0) / max(1, total1 - total0))
+    return [{**_result(f"{label}-{'ab'[k]}", 0, proc, out, tmp / f"{label}-{k}.xml", t, busy),
+             "pair": True} for k, ((proc, t), out) in enumerate(zip(procs, outs, strict=True))]
 
 
 def summary(runs: list[dict], cores: int) -> str:
     """A Markdown report: each run, then each figure in seconds (a property named *_s)
-    idle beside loaded (median / max, ms)."""
+    idle beside loaded (median / max, ms); a pair's runs count as loaded."""
     lines = [f"# The ROS and driver tests under load ({cores} cores)", "",
              "| run | stress-ng --cpu | tests | failed | wall s | CPU busy % |",
              "|---|---|---|---|---|---|"]
     for r in runs:
-        lines.append(f"| {r['run']} | {r['hogs']} | {r['tests']} | "
+        hogs = "(the other run of the pair)" if r.get("pair") else r["hogs"]
+        lines.append(f"| {r['run']} | {hogs} | {r['tests']} | "
                      f"{', '.join(r['failed']) or 0} | {r['wall_s']} | {r['cpu_busy_pct']} |")
     names = sorted({k for r in runs for k in r["figures"] if k.endswith("_s")})  # seconds
     lines += ["", "| figure (ms) | idle median | idle max | loaded median | loaded max | "
@@ -94,11 +127,11 @@ def summary(runs: list[dict], cores: int) -> str:
     for name in names:
         cells = []
         for loaded in (False, True):
-            vals = [1000 * v for r in runs if bool(r["hogs"]) == loaded
+            vals = [1000 * v for r in runs if bool(r["hogs"] or r.get("pair")) == loaded
                     for v in r["figures"].get(name, [])]
             cells += ([f"{statistics.median(vals):.0f}", f"{max(vals):.0f}"] if vals
                       else ["-", "-"])
-        n = sum(len(r["figures"].get(name, [])) for r in runs if r["hogs"])
+        n = sum(len(r["figures"].get(name, [])) for r in runs if r["hogs"] or r.get("pair"))
         lines.append(f"| {name} | {' | '.join(cells)} | {n} |")
     return "\n".join(lines) + "\n"
 
@@ -109,11 +142,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--idle", type=int, default=1, help="idle runs first (default 1)")
     ap.add_argument("--hogs", type=int, default=os.cpu_count() or 1,
                     help="stress-ng CPU workers (default: one per core)")
+    ap.add_argument("--pairs", type=int, default=1,
+                    help="then this many pairs of driver test runs at once (default 1)")
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "load")
     ap.add_argument("files", nargs="*", default=FILES, help="test files (default: ROS, driver)")
     args = ap.parse_args(argv)
-    if args.runs < 0 or args.idle < 0 or args.hogs < 1:
-        ap.error("--runs and --idle must be >= 0 and --hogs >= 1")
+    if args.runs < 0 or args.idle < 0 or args.pairs < 0 or args.hogs < 1:
+        ap.error("--runs, --idle and --pairs must be >= 0 and --hogs >= 1")
     if args.runs and shutil.which("stress-ng") is None:
         print("under_load: stress-ng is not installed (make load installs it: "
               "apt-get install stress-ng)", file=sys.stderr)
@@ -121,16 +156,19 @@ def main(argv: list[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     plan = [(f"idle-{k}", 0) for k in range(args.idle)]
     plan += [(f"loaded-{k}", args.hogs) for k in range(args.runs)]
+    plan += [(f"pair-{k}", -1) for k in range(args.pairs)]
     runs = []
     with open(args.out / "runs.jsonl", "a") as log:
         for k, (label, hogs) in enumerate(plan):
-            run = one_run(label, hogs, args.files)
-            runs.append(run)
-            log.write(json.dumps(run) + "\n")
-            log.flush()
-            print(f"[{k + 1}/{len(plan)}] {label}: {run['tests']} tests, "
-                  f"{len(run['failed'])} failed {run['failed'] or ''}, {run['wall_s']} s, "
-                  f"CPU {run['cpu_busy_pct']}% busy", flush=True)
+            done = (pair_run(label, PAIR_FILES) if hogs < 0
+                    else [one_run(label, hogs, args.files)])
+            for run in done:
+                runs.append(run)
+                log.write(json.dumps(run) + "\n")
+                log.flush()
+                print(f"[{k + 1}/{len(plan)}] {run['run']}: {run['tests']} tests, "
+                      f"{len(run['failed'])} failed {run['failed'] or ''}, {run['wall_s']} s, "
+                      f"CPU {run['cpu_busy_pct']}% busy", flush=True)
     report = summary(runs, os.cpu_count() or 1)
     (args.out / "summary.md").write_text(report)
     print(report)

@@ -132,6 +132,13 @@ class MocapStream:
                 problem = f"no frame for {self.cal.timeout} s"
             except (TimeoutError, OSError, NatNetError) as exc:
                 problem = f"no answer ({type(exc).__name__}: {exc})"
+            except (TypeError, ValueError, IndexError) as exc:
+                # natnet's client parses a frame that comes before Motive's server info
+                # without a protocol version, and raises TypeError out of connect(). It
+                # happens when Motive answers the keep-alives but its answer to the connect
+                # was lost (Motive came back while the driver reconnected): it ended the
+                # mocap thread for good. A fresh connect gets the server info.
+                problem = f"a packet before Motive's server info ({type(exc).__name__}: {exc})"
             finally:
                 client.shutdown()
             if not stop.is_set():

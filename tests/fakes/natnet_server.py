@@ -46,6 +46,9 @@ class FakeNatNetServer(Closing):
         self.frames: list[tuple[int, float]] = []
         self.subscribers: dict[tuple[str, int], float] = {}
         self.paused = False  #: True: no frames and no answers (Motive gone)
+        #: NAT_CONNECT requests to lose (unanswered; keep-alives still subscribe the
+        #: sender, so frames reach it before any server info)
+        self.lose_connects = 0
         self._t0_wall = time.time()
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self._sock.bind((HOST, port))  # no SO_REUSEADDR: a second server must fail loudly
@@ -76,6 +79,9 @@ class FakeNatNetServer(Closing):
             self._answer(message_id, addr)
 
     def _answer(self, message_id: int, addr: tuple[str, int]) -> None:
+        if message_id == NAT_CONNECT and self.lose_connects > 0:
+            self.lose_connects -= 1
+            return
         if message_id in (NAT_CONNECT, NAT_KEEPALIVE):
             with self.lock:
                 self.subscribers[addr] = time.monotonic()
