@@ -58,7 +58,7 @@ COMMAND_RATE_HZ = 50.0  #: the planner node's command rate (its default)
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:  # noqa: D102
+    def error(self, message: str) -> NoReturn:
         one_line = message.replace("\n", "\\n")  # an argument's newline stays on one line
         self.exit(2, f"bringup: error: {one_line}\n")
 
@@ -132,7 +132,7 @@ class DomainLock:
     def __init__(self, wanted: int | None) -> None:
         self._file = None
         for domain in [wanted] if wanted is not None else DOMAIN_IDS:
-            f = open(Path(tempfile.gettempdir()) / f"tamp-ros-domain-{domain}.lock", "w")  # noqa: SIM115
+            f = open(Path(tempfile.gettempdir()) / f"tamp-ros-domain-{domain}.lock", "w")
             try:
                 fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError:
@@ -589,13 +589,13 @@ def _planner_dt(args: argparse.Namespace, scene_file: Path) -> float:
     import yaml
 
     from tamp_planner.scene import load_scene
-    from tamp_planner.task import task_of
+    from tamp_planner.task import config_of
 
     given = dict(item.split("=", 1) for item in args.param)
     try:
         return float(yaml.safe_load(given["dt"]))
     except (KeyError, ValueError, TypeError, yaml.YAMLError):  # none, or the node refused it
-        return task_of(load_scene(scene_file)).config().dt
+        return config_of(load_scene(scene_file)).dt
 
 
 def run_record(args: argparse.Namespace, outcome: str, reason: str | None, watch: Watch,

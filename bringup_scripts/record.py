@@ -157,7 +157,7 @@ class Recorder:
         self.error: str | None = None  #: why recording stopped early (a failed write)
         self._on_first = on_first
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = open(self.path, "wb")  # noqa: SIM115 - closed in close()
+        self._file = open(self.path, "wb")  # closed in close()
         self._writer = Writer(self._file, chunk_size=CHUNK_SIZE,
                               compression=CompressionType.NONE)
         self._writer.start(profile="ros2", library="tamp bringup_scripts/record.py")

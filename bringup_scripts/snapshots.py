@@ -271,7 +271,7 @@ def render_video(mcap: Path, scene_file: Path, path: Path) -> int:
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:  # noqa: D102
+    def error(self, message: str) -> NoReturn:
         _fail(message)
 
 

@@ -59,7 +59,7 @@ def procs(tmp_path: Path) -> Iterator[Starter]:
 
     def start(cmd: list[str], domain: int, name: str) -> subprocess.Popen:
         """cmd on the test's domain `domain` (rostools.ros_domain), its log in tmp_path."""
-        out = open(tmp_path / f"{name}.txt", "wb")  # noqa: SIM115 - closed below
+        out = open(tmp_path / f"{name}.txt", "wb")  # closed below
         proc = subprocess.Popen(cmd, env=ros_env(domain), stdout=out, stderr=subprocess.STDOUT)
         proc.log_path = tmp_path / f"{name}.txt"  # type: ignore[attr-defined]
         started.append((proc, out))

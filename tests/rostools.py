@@ -65,7 +65,7 @@ class DomainAllocator:
 
     def _flock(self, path: Path) -> IO[str] | None:
         """The open file, locked; None if another process holds it."""
-        f = open(path, "a")  # noqa: SIM115 - held until release()
+        f = open(path, "a")  # held until release()
         try:
             fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:

@@ -14,7 +14,6 @@ from tamp_planner.actions import (
     push_path,
     quasi_static_sequence,
 )
-from tamp_planner.task import task_of
 from tamp_planner.world import World
 
 
@@ -35,7 +34,7 @@ def test_sequences_cover_the_same_line_at_different_speeds(push_low_world: World
     x0 = push_low_world.get_state()
     dt = 0.5
     seqs = get_action_sequences(push_low_world, x0, 1, 10, 5, dt,
-                                task_of(push_low_world).path(push_low_world, x0))
+                                push_low_world.task.path(push_low_world, x0))
     path = push_path(push_low_world, x0)
     assert len(path) == 2  # the gripper starts behind the object: a straight line
     start, end = path
@@ -54,7 +53,7 @@ def test_sequences_cover_the_same_line_at_different_speeds(push_low_world: World
 def test_quasi_static_sequence_keeps_the_speed(push_low_world: World) -> None:
     x0 = push_low_world.get_state()
     u = quasi_static_sequence(push_low_world, x0, 0.03, 10, 0.5,
-                              task_of(push_low_world).path(push_low_world, x0))
+                              push_low_world.task.path(push_low_world, x0))
     assert len(u) == 10
     np.testing.assert_allclose(np.linalg.norm(u[:, :2], axis=1), 0.03)
 
@@ -73,7 +72,7 @@ def test_a_gripper_beside_the_object_goes_round_it(push_high_world: World) -> No
     behind = [(p - obj[:2]) @ d for p in path[1:-1]]
     assert min(behind) < -0.05
     assert all(p[0] > obj[0] for p in path[1:-2])
-    u = get_action_sequences(w, beside, 1, 10, 5, 0.5, task_of(w).path(w, beside))[-1]
+    u = get_action_sequences(w, beside, 1, 10, 5, 0.5, w.task.path(w, beside))[-1]
     np.testing.assert_allclose(u[:, 2].sum() * 0.5, facing_yaw(d) - (-1.5), atol=1e-9)
 
 

@@ -9,7 +9,7 @@ import pytest
 
 from tamp_planner import bench
 from tamp_planner.cli import main
-from tamp_planner.task import task_of
+from tamp_planner.task import config_of
 from tamp_planner.tasks import make_scene
 from tamp_planner.world import World
 
@@ -46,7 +46,7 @@ def test_a_repeat_is_the_same_work_on_one_thread_and_on_every_core() -> None:
     thread_scaling compares equal work (on every core, short rows are padded to share a
     batch: a few more steps)."""
     w = bench.Workload("tampc", "push-low")
-    cfg = task_of("push").config(nthread=2)
+    cfg = config_of("push", nthread=2)
     world = World(make_scene(w.task, w.seed), cfg.physics)
     full, one = bench._Decider(w, world, cfg), bench._Decider(w, world, cfg.replace(nthread=1))
     (d_full, steps_full, calls_full), (d_one, steps_one, _) = full.decide(4), one.decide(4)

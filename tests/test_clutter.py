@@ -13,7 +13,6 @@ from tamp_planner.actions import get_action_sequences
 from tamp_planner.config import CostWeights, PlannerConfig
 from tamp_planner.episode import Executor, Observation, final_verdict, ready, run_episode
 from tamp_planner.scene import SceneError, scene_from_dict
-from tamp_planner.task import task_of
 from tamp_planner.tasks import CLUTTER_OBJECTS, TARGET_MAX_HALF_WIDTH, make_scene
 from tamp_planner.world import World
 
@@ -75,18 +74,18 @@ def test_grasp_terminal_cost_is_distance_and_angle_beyond_tolerance() -> None:
     x0 = world.get_state()
     w = CostWeights()
     at = world.with_poses(x0, gripper=_hand_pose(world))
-    assert task_of(world).terminal(world, at, w) == pytest.approx(0.0)
+    assert world.task.terminal(world, at, w) == pytest.approx(0.0)
     assert grasp.grasp_errors(world, at)[0] == pytest.approx(0.0, abs=1e-9)
     short = world.with_poses(x0, gripper=_hand_pose(world, extra=0.1))
     expected = (0.1 - grasp.HAND_TOLERANCE) ** 2
-    assert task_of(world).terminal(world, short, w) == pytest.approx(expected)
+    assert world.task.terminal(world, short, w) == pytest.approx(expected)
     # turned 0.5 rad away about the palm's centre: the angle term counts, beyond 0.15 rad
     g = world.gripper_pose(short)[:3].copy()
     g[2] = 0.5
     turned = world.with_poses(x0, gripper=g)
     d_t, phi = grasp.grasp_errors(world, turned)
     assert phi == pytest.approx(0.5, abs=1e-6)
-    assert task_of(world).terminal(world, turned, w) == pytest.approx(
+    assert world.task.terminal(world, turned, w) == pytest.approx(
         max(d_t - grasp.HAND_TOLERANCE, 0) ** 2 + w.w_phi * (0.5 - grasp.ANGLE_TOLERANCE) ** 2)
 
 
@@ -104,7 +103,7 @@ def test_in_hand_needs_the_target_between_the_fingers() -> None:
 def test_candidates_drive_straight_at_the_target() -> None:
     world = World(make_scene("clutter", 2))
     x0 = world.get_state()
-    waypoints, facing = task_of(world).path(world, x0)
+    waypoints, facing = world.task.path(world, x0)
     target = np.array(world.scene.target.pose[:2])
     assert waypoints[-1] + facing * grasp.hand_offset(world) == pytest.approx(target)
     cfg = PlannerConfig()
@@ -122,13 +121,13 @@ def test_closing_on_the_target_holds_it_and_on_nothing_misses() -> None:
     touching = scene.gripper.palm[1] + scene.target.size[0] + 0.002 - grasp.hand_offset(ex.world)
     ex.state = ex.world.with_poses(ex.state, gripper=_hand_pose(ex.world, extra=touching))
     assert ready(ex.world, ex.state)
-    seconds = ex.final_step(*task_of(ex.world).final_step(ex.world, cfg))
+    seconds = ex.final_step(*ex.world.task.final_step(ex.world, cfg))
     assert seconds == pytest.approx(grasp.close_duration(ex.world, cfg.max_finger_speed))
     opening = ex.world.gripper_pose(ex.state)[3]
     assert grasp.MIN_HELD_OPENING < opening < scene.gripper.max_opening
     assert final_verdict(ex.world, Observation(ex.state)) == "success"
     ex.state = ex.world.with_poses(ex.world.get_state(), gripper=_hand_pose(ex.world, extra=0.3))
-    ex.final_step(*task_of(ex.world).final_step(ex.world, cfg))
+    ex.final_step(*ex.world.task.final_step(ex.world, cfg))
     assert ex.world.gripper_pose(ex.state)[3] < grasp.MIN_HELD_OPENING
     assert final_verdict(ex.world, Observation(ex.state)) == "grasp_missed"
     ex.close()
@@ -149,11 +148,11 @@ def _seg_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
 def test_the_approach_steps_round_an_obstacle_in_the_hands_way() -> None:
     lone = _lone_target_scene(0)
     world = World(lone)
-    waypoints, _ = task_of(world).path(world, world.get_state())
+    waypoints, _ = world.task.path(world, world.get_state())
     assert len(waypoints) == 2  # a clear way: straight at the target
     obstacle = dataclasses.replace(make_scene("clutter", 0).objects[1], pose=(0.02, -0.15, 0.0))
     world = World(dataclasses.replace(lone, objects=(lone.target, obstacle)))
-    waypoints, facing = task_of(world).path(world, world.get_state())
+    waypoints, facing = world.task.path(world, world.get_state())
     assert len(waypoints) == 4
     assert waypoints[-1] + facing * grasp.hand_offset(world) == pytest.approx([0.0, 0.0])
     # the hand passes beside the obstacle instead of scooping it

@@ -36,8 +36,8 @@ from tamp_planner.cli import main
 sys.exit(main(['scene', '--task', 'push-high', '--seed', '1']))
 """
 
-#: Where a task's name may be compared: the task package, and the scene schema that lists
-#: the families (scene.GOAL_REGION) and the generators that produce them.
+#: Where a task's name may be compared: the task package, whose families say what the rest
+#: asks of them (a goal region, the words of a caption, the grasp).
 TASK_MODULES = ("task/",)
 TASK_NAMES = {"push", "clutter"}
 
@@ -50,13 +50,19 @@ def test_core_imports_and_runs_with_rclpy_blocked(tmp_path) -> None:
 
 
 def _task_tests(tree: ast.AST) -> list[int]:
-    """Lines comparing something with a task family's name (`x == "clutter"`, `in`...)."""
+    """Lines comparing something with a task family's name (`x == "clutter"`, `in`...) or
+    testing a name's prefix or suffix with one (`name.startswith("push")`)."""
     lines = []
     for node in ast.walk(tree):
         if isinstance(node, ast.Compare):
             operands = [node.left, *node.comparators]
             if any(isinstance(o, ast.Constant) and o.value in TASK_NAMES for o in operands):
                 lines.append(node.lineno)
+        elif (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+              and node.func.attr in ("startswith", "endswith")
+              and any(isinstance(a, ast.Constant) and isinstance(a.value, str)
+                      and any(n in a.value for n in TASK_NAMES) for a in node.args)):
+            lines.append(node.lineno)
     return lines
 
 
@@ -75,3 +81,73 @@ def test_no_task_name_tests_outside_the_task_modules() -> None:
     assert found == []
     # and the check does see one
     assert _task_tests(ast.parse('if scene.task == "clutter": pass')) == [1]
+    assert _task_tests(ast.parse('if name.startswith("push"): pass')) == [1]
+
+
+def _imports(path: Path, module: str, modules: set[str]) -> set[str]:
+    """The modules of `modules` that `module` (its file `path`) imports at run time, at its
+    top or inside a function (a lazy import closes a circle too); not those imported only
+    for type checking (`if TYPE_CHECKING:`)."""
+    package = module if path.name == "__init__.py" else module.rsplit(".", 1)[0]
+    found: set[str] = set()
+    skip: set[int] = set()
+    tree = ast.parse(path.read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+            skip |= {id(n) for n in ast.walk(node)}
+    for node in ast.walk(tree):
+        if id(node) in skip:
+            continue
+        if isinstance(node, ast.ImportFrom):
+            parts = package.split(".")
+            base = ".".join(parts[: len(parts) - node.level + 1]) if node.level else ""
+            target = ".".join(p for p in (base, node.module or "") if p)
+            for alias in node.names:
+                full = f"{target}.{alias.name}"
+                found.add(full if full in modules else target)
+        elif isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+    return (found & modules) - {module}
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    out: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while component[-1:] != [v]:
+                component.append(stack.pop())
+            if len(component) > 1:
+                out.append(sorted(component))
+
+    for v in graph:
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_the_core_has_no_import_circle() -> None:
+    """world holds its task family and the families name the world only as a type: no
+    module of tamp_planner imports one that imports it back, lazily or not."""
+    root = Path(tamp_planner.__file__).parent
+    files = {}
+    for path in root.rglob("*.py"):
+        parts = list(path.relative_to(root.parent).with_suffix("").parts)
+        files[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    graph = {m: _imports(p, m, set(files)) for m, p in files.items()}
+    assert "tamp_planner.task" in graph["tamp_planner.world"]  # the check sees an edge
+    assert _cycles(graph) == []
+    assert _cycles({"a": {"b"}, "b": {"a"}, "c": set()}) == [["a", "b"]]

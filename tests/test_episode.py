@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from tamp_planner.config import PlannerConfig
-from tamp_planner.episode import dropped, dropped_objects, goal_distance, run_episode
+from tamp_planner.episode import dropped_objects, run_episode
 from tamp_planner.tasks import make_scene
 from tamp_planner.world import World
 
@@ -47,12 +47,13 @@ def test_reaching_the_goal_after_the_limit_is_a_timeout() -> None:
 def test_dropped_and_goal_checks() -> None:
     world = World(make_scene("push-high", 0))
     x0 = world.get_state()
-    assert not dropped(world, x0)
-    assert dropped(world, world.with_poses(x0, objects=[[0.2, 0.0, 0.0]]))
+    assert dropped_objects(world, x0) == []
+    assert dropped_objects(world, world.with_poses(x0, objects=[[0.2, 0.0, 0.0]])) == [
+        "object"]
     fallen = x0.copy()
     fallen[world.index.qpos0 + world.index.obj_qpos[0] + 2] = -0.3
-    assert dropped(world, fallen) and dropped_objects(world, fallen) == ["object"]
-    assert dropped_objects(world, x0) == []
-    assert goal_distance(world, world.with_poses(x0, objects=[[0.0, 0.15, 0.0]])) == 0.0
-    assert np.isclose(goal_distance(world, world.with_poses(x0, objects=[[0.0, 0.0, 0.0]])),
-                      0.15 - 0.04)
+    assert dropped_objects(world, fallen) == ["object"]
+    done = world.with_poses(x0, objects=[[0.0, 0.15, 0.0]])
+    assert world.task.goal_distance(world, done) == 0.0
+    assert np.isclose(world.task.goal_distance(world, world.with_poses(
+        x0, objects=[[0.0, 0.0, 0.0]])), 0.15 - 0.04)

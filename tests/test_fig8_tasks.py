@@ -14,14 +14,12 @@ from tamp_planner.actions import (
     _rotate,
     get_action_sequences,
     object_extent,
-    push_direction,
     push_path,
     push_route,
     straight_line,
 )
 from tamp_planner.episode import run_episode
 from tamp_planner.scene import scene_from_dict
-from tamp_planner.task import task_of
 from tamp_planner.tasks import make_scene
 from tamp_planner.world import World
 
@@ -86,7 +84,7 @@ def test_from_behind_and_aside_the_push_goes_straight_in() -> None:
     state = _states(world)[-1]
     path = push_path(world, state)
     assert len(path) == 3
-    u = straight_line(world, state, 4, 0.5, task_of(world).path(world, state))
+    u = straight_line(world, state, 4, 0.5, world.task.path(world, state))
     speeds = np.linalg.norm(u[:, :2], axis=1)
     assert speeds[0] == pytest.approx(speeds.mean(), rel=0.1) and speeds[0] > 0.05
 
@@ -98,9 +96,9 @@ def test_single_rect_paths_and_candidates_are_unchanged(task: str, seed: int) ->
     for state in _states(world):
         new_path = push_path(world, state)
         np.testing.assert_array_equal(new_path, _old_push_path(world, state))
-        np.testing.assert_array_equal(push_direction(world, state),
+        np.testing.assert_array_equal(world.task.path(world, state)[1],
                                       _old_push_direction(world, state))
-        new = get_action_sequences(world, state, 1, 10, 5, 0.5, task_of(world).path(world, state))
+        new = get_action_sequences(world, state, 1, 10, 5, 0.5, world.task.path(world, state))
         old_path = (_old_push_path(world, state), _old_push_direction(world, state))
         old = get_action_sequences(world, state, 1, 10, 5, 0.5, old_path)
         assert len(new) == len(old)
@@ -187,7 +185,7 @@ def test_the_L_route_turns_the_corner_inside_the_safe_zone(seed: int) -> None:
     np.testing.assert_allclose(route[-1], world.scene.goal.center)
     assert _inside(world, route) and _inside(world, _segments(route))
     # the push heads for the corner (up the first arm), not straight at the goal
-    assert push_direction(world, x0)[1] > 0.99
+    assert world.task.path(world, x0)[1][1] > 0.99
     # the gripper pushes up to the corner, goes round the target there and pushes it along
     # the second arm: both push legs end one contact standoff behind their waypoint
     path = push_path(world, x0)
@@ -205,7 +203,7 @@ def test_a_target_in_sight_of_the_goal_is_pushed_straight() -> None:
     at_corner = world.with_poses(x0, objects=[[corner[0], corner[1], 0.0]],
                                  gripper=[-0.2, corner[1], -math.pi / 2])
     route = push_route(world, at_corner)
-    assert len(route) == 2 and np.allclose(push_direction(world, at_corner), [1.0, 0.0])
+    assert len(route) == 2 and np.allclose(world.task.path(world, at_corner)[1], [1.0, 0.0])
     assert len(push_path(world, at_corner)) == 2  # already behind it: the paper's line
 
 

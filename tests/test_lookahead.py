@@ -19,7 +19,7 @@ from tamp_planner.lookahead import (
 )
 from tamp_planner.planners import make_planner
 from tamp_planner.streams import episode_streams
-from tamp_planner.task import task_of
+from tamp_planner.task import config_of
 from tamp_planner.tasks import make_scene
 from tamp_planner.world import World
 
@@ -60,7 +60,7 @@ def _episode(cfg, b: float, planner: str = "tampc", seed: int = 1):
 
 
 def test_in_a_deterministic_world_every_prepared_decision_is_kept() -> None:
-    cfg = task_of(make_scene("push-high", 1)).config(nthread=1)
+    cfg = config_of(make_scene("push-high", 1), nthread=1)
     r = _episode(cfg, 0.0, "mpc")  # many slow actions
     assert r.n_actions >= 5
     assert r.repairs[0] == FIRST and r.prediction_errors_m[0] is None
@@ -75,7 +75,7 @@ def test_in_a_deterministic_world_every_prepared_decision_is_kept() -> None:
 
 
 def test_under_noise_the_repair_follows_the_prediction_error() -> None:
-    cfg = task_of(make_scene("push-high", 1)).config(nthread=1)
+    cfg = config_of(make_scene("push-high", 1), nthread=1)
     r = _episode(cfg, 0.075)
     for kind, err in zip(r.repairs[1:], r.prediction_errors_m[1:], strict=True):
         want = (KEPT if err <= cfg.lookahead_keep_m else
@@ -87,7 +87,7 @@ def test_under_noise_the_repair_follows_the_prediction_error() -> None:
 
 
 def test_with_the_pipeline_off_the_robot_waits_for_every_decision() -> None:
-    cfg = task_of(make_scene("push-high", 1)).config(nthread=1, lookahead=False)
+    cfg = config_of(make_scene("push-high", 1), nthread=1, lookahead=False)
     r = _episode(cfg, 0.075)
     assert r.repairs == [FIRST] + [SCRATCH] * (r.n_actions - 1)
     assert r.decision_times_s == r.decision_compute_s
@@ -108,7 +108,7 @@ class _RealTime(Executor):
 
 def test_over_real_time_the_next_decision_is_prepared_while_the_action_runs() -> None:
     scene = make_scene("push-high", 1)
-    cfg = task_of(scene).config(nthread=1)
+    cfg = config_of(scene, nthread=1)
     streams = episode_streams(1)
     world = World(scene, cfg.physics)
     planner = make_planner("tampc", world, cfg, 0.075, streams.planner)

@@ -8,12 +8,11 @@ from tamp_planner.actions import straight_line
 from tamp_planner.config import PlannerConfig
 from tamp_planner.optimizer import TrajectoryOptimizer, pad
 from tamp_planner.rollout import Rollouts
-from tamp_planner.task import task_of
 from tamp_planner.world import World
 
 
 def _line(world: World, x0: np.ndarray, n: int, dt: float) -> np.ndarray:
-    return straight_line(world, x0, n, dt, task_of(world).path(world, x0))
+    return straight_line(world, x0, n, dt, world.task.path(world, x0))
 
 
 def _rotated(u: np.ndarray, angle: float) -> np.ndarray:

@@ -10,7 +10,7 @@ import pytest
 from tamp_planner.config import PlannerConfig
 from tamp_planner.episode import Executor, run_episode
 from tamp_planner.planners import make_planner
-from tamp_planner.task import task_of
+from tamp_planner.task import config_of
 from tamp_planner.tasks import make_scene
 from tamp_planner.world import World
 
@@ -82,7 +82,7 @@ def test_a_fresh_sequence_rescues_mpc_from_a_warm_start_that_stalls_short_of_the
     # Tuning scene 15 at b = 0: the warm start ended 5 mm short of the goal, its cost below
     # c_thresh, and crept there until the time ran out; the fresh sequence beside it wins.
     scene = make_scene("push-high", 15)
-    cfg = task_of(scene).config()
+    cfg = config_of(scene)
     alone = run_episode(scene, "mpc", 0.0, 15, cfg.replace(mpc_fresh=False), time_limit_s=40)
     assert not alone.success and alone.failure == "timeout"
     assert alone.final_goal_distance_m < 0.01

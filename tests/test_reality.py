@@ -10,7 +10,7 @@ import pytest
 from tamp_planner.episode import Executor, run_episode
 from tamp_planner.reality import PRESETS, Reality, RealityError, draw, load_reality
 from tamp_planner.streams import episode_streams
-from tamp_planner.task import task_of
+from tamp_planner.task import config_of
 from tamp_planner.tasks import make_scene
 
 
@@ -38,7 +38,7 @@ def test_presets_and_files_load_and_bad_fields_are_named(tmp_path) -> None:
 
 def test_each_episode_draws_its_own_cell_from_its_seed() -> None:
     scene = make_scene("push-high", 1)
-    physics = task_of(scene).config().physics
+    physics = config_of(scene).physics
     lab = PRESETS["lab"]
     a = draw(lab, scene, physics, 0.075, episode_streams(5).cell)
     again = draw(lab, scene, physics, 0.075, episode_streams(5).cell)
@@ -67,7 +67,7 @@ def test_the_exact_reality_is_todays_episode_and_lab_is_not() -> None:
 
 def test_motion_capture_noise_and_latencies_reach_the_observation_and_the_clock() -> None:
     scene = make_scene("push-low", 1)
-    cfg = task_of(scene).config()
+    cfg = config_of(scene)
     noisy = Reality("noisy", mocap_noise_m=0.002, mocap_latency_s=0.02,
                     command_latency_s=0.04)
     cell = draw(noisy, scene, cfg.physics, 0.0, np.random.default_rng(0))

@@ -8,7 +8,7 @@ import numpy as np
 from tamp_planner.actions import straight_line
 from tamp_planner.config import PlannerConfig
 from tamp_planner.rollout import Rollouts, noise_dofs, noise_force_scale, velocity_noise_force
-from tamp_planner.task import task_of
+from tamp_planner.task import config_of
 from tamp_planner.tasks import make_scene
 from tamp_planner.world import World
 
@@ -60,7 +60,7 @@ def test_noise_force_equals_velocity_noise_on_a_free_body(push_low_world: World)
 def _spread(world: World, n: int, b: float, cfg: PlannerConfig, samples: int = 40) -> float:
     """Std (m) of the target's resting position after one action of an n-action line."""
     x0 = world.get_state()
-    u = straight_line(world, x0, n, cfg.dt, task_of(world).path(world, x0))[:1]
+    u = straight_line(world, x0, n, cfg.dt, world.task.path(world, x0))[:1]
     pool = Rollouts(world)
     _, settled = pool.sequences(x0, np.repeat(u[None], samples, 0), np.ones(samples, int),
                                 cfg.steps_per_action, cfg.settle_steps, b,
@@ -105,7 +105,7 @@ def test_noise_reach_spares_objects_out_of_the_grippers_reach() -> None:
     import dataclasses
 
 
-    physics = task_of("clutter").config().physics
+    physics = config_of("clutter").physics
     assert physics.noise_reach is not None
     assert _drift_far_from_everything(physics).max() < 1e-4
     literal = dataclasses.replace(physics, noise_reach=None)  # Eq. 11: every object, always

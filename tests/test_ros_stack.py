@@ -377,9 +377,9 @@ def test_the_planner_nodes_parameter_defaults_are_the_tasks_config(task: str) ->
     from tamp_planner.config import flat_settings
     from tamp_planner.ros.params import ParamError, parse_params, planner_config
     from tamp_planner.ros.planner_node import PlannerNodeParams
-    from tamp_planner.task import task_of
+    from tamp_planner.task import config_of, task_of
 
-    expected = task_of(task).config()
+    expected = config_of(task)
     values = {k: 0 if v is None else v for k, v in flat_settings(expected).items()}
     p = parse_params(PlannerNodeParams, {"scene_file": "s.yaml", **values})
     assert planner_config(task_of(task).config, p.settings) == expected  # None survives as 0

@@ -53,12 +53,14 @@ def _status(t: int, state: str, reason: str = "") -> dict:
 class Log:
     """An MCAP file in the ros2 profile, written with mcap_ros2's writer."""
 
-    def __init__(self, path: Path, world: World) -> None:
+    def __init__(self, path: Path, world: World, compress: bool = False) -> None:
         from mcap.writer import CompressionType
         from mcap_ros2.writer import Writer
 
-        self.world, self._file = world, open(path, "wb")  # noqa: SIM115 - closed in close
-        self.writer = Writer(self._file, chunk_size=2048, compression=CompressionType.NONE)
+        self.world, self._file = world, open(path, "wb")  # closed in close
+        self.writer = (Writer(self._file, chunk_size=1 << 20, compression=CompressionType.ZSTD)
+                       if compress else
+                       Writer(self._file, chunk_size=2048, compression=CompressionType.NONE))
         self.schemas = {k: self.writer.register_msgdef(v, mcap_profile.message_definition(v))
                         for k, v in TYPES.items()}
 

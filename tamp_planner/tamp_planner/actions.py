@@ -20,11 +20,15 @@ rectangle every goal is in sight and the path is the straight line above.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .scene import Table
-from .world import NU, World
+from .commands import NU
+
+if TYPE_CHECKING:
+    from .scene import Table
+    from .world import World
 
 #: Extra clearance (m) when the path goes round the target. chosen.
 CLEARANCE = 0.02
@@ -126,13 +130,6 @@ def push_route(world: World, state: np.ndarray) -> np.ndarray:
                if np.linalg.norm(c - obj) > REACHED]
     nodes = [obj, *corners, goal]
     return np.stack([nodes[i] for i in _shortest_chain(world, nodes)])
-
-
-def push_direction(world: World, state: np.ndarray) -> np.ndarray:
-    """Unit vector (2,) from the target to the next point of its route: the goal centre,
-    or the next corner waypoint (table frame)."""
-    route = push_route(world, state)
-    return unit(route[1] - route[0])
 
 
 def _push_leg(world: World, grip: np.ndarray, start: np.ndarray, yaw: float,

@@ -45,7 +45,7 @@ import numpy as np
 from .config import PlannerConfig
 from .planners import Decision, make_planner
 from .rollout import Rollouts
-from .task import task_of
+from .task import config_of
 from .tasks import make_scene
 from .world import World
 
@@ -103,7 +103,7 @@ def run_episode_workload(w: EpisodeWorkload) -> dict:
     out = {}
     for mode, on in (("lookahead", True), ("scratch", False)):
         scene = make_scene(w.task, w.seed)
-        cfg = task_of(scene).config(nthread=os.cpu_count() or 1, lookahead=on)
+        cfg = config_of(scene, nthread=os.cpu_count() or 1, lookahead=on)
         r = run_episode(scene, w.planner, w.b, w.seed, cfg)
         out[mode] = {
             "success": r.success, "n_actions": r.n_actions, "total_time_s": r.total_time_s,
@@ -220,7 +220,7 @@ def run_workload(w: Workload, repeats: int, cfg: PlannerConfig | None = None,
     over all repeats x tries; `paired` holds the per-repeat least times (s) and steps the
     ratios are taken over."""
     nthread = os.cpu_count() or 1
-    cfg = (cfg or task_of(make_scene(w.task, w.seed)).config()).replace(nthread=nthread)
+    cfg = (cfg or config_of(make_scene(w.task, w.seed))).replace(nthread=nthread)
     runs = paired_runs(w, cfg, repeats, tries)
     every = np.array(runs["every_decision_s"])
     t, bare = np.array(runs["decision_s"]), np.array(runs["bare_s"])

@@ -43,7 +43,7 @@ from .config import UNCERTAINTY_LEVELS, PlannerConfig
 from .recording import Recording
 from .rollout import Rollouts
 from .scene import Scene, SceneError, load_scene
-from .task import task_of
+from .task import config_of
 from .world import NU, World, quat_yaw
 
 #: slopes at which the model's scatter is simulated (b beyond the last: extrapolated)
@@ -366,12 +366,16 @@ def plot(actions: list[Action], b: float, bins: list[dict], path: Path) -> Path:
 def calibrate(paths: list[Path], scene_file: Path | None = None, plot_path: Path | None = None,
               seed: int = 0) -> dict:
     """The calibration of `paths` (bringup MCAPs of one scene or of scenes beside them as
-    RUN.scene.yaml): b, its interval, the per-speed fit, the verdict, the plot's path."""
+    RUN.scene.yaml): b, its interval, the per-speed fit, the verdict, the plot's path, and
+    `skipped`: the recordings that hold no action to fit, each with why. One of those does
+    not fail the batch (a one-push episode whose push the model's scatter drops at high
+    b, say); a batch with no action to fit at all raises CalibrationError."""
     actions: list[Action] = []
+    skipped: list[str] = []
     rng = np.random.default_rng(seed)
     for path in paths:
         scene = _scene_of(path, scene_file)
-        cfg = task_of(scene).config(nthread=None)
+        cfg = config_of(scene, nthread=None)
         run = read_run(path, [o.name for o in scene.objects])
         check_scene(run, scene)
         pool = Rollouts(World(scene, cfg.physics), cfg.nthread, gripper_noise=False)
@@ -380,17 +384,31 @@ def calibrate(paths: list[Path], scene_file: Path | None = None, plot_path: Path
         finally:
             pool.close()
         if not found:
-            raise CalibrationError(f"{path}: no executed action (no /tamp/plan followed by "
-                                   "moving /tamp/cmd_vel and a rest)")
+            skipped.append(f"{path}: {_why_none(run)}")
         actions += found
+    if not actions:
+        raise CalibrationError(skipped[0] if len(skipped) == 1 else
+                               f"no action to fit in any of {len(paths)} recordings "
+                               f"(first: {skipped[0]})")
     b, ci = fit(actions)
     bins = by_speed(actions, b)
     out = {"b": b, "ci95": list(ci), "n_actions": len(actions), "level": nearest_level(b),
            "verdict": verdict(b, ci, bins), "by_speed": bins,
-           "files": [str(p) for p in paths]}
+           "files": [str(p) for p in paths], "skipped": skipped}
     if plot_path is not None:
         out["plot"] = str(plot(actions, b, bins, plot_path))
     return out
+
+
+def _why_none(run: Run) -> str:
+    """Why a recording gave no action to fit."""
+    ends = [*run.plans[1:], run.end if run.end is not None else math.inf][: len(run.plans)]
+    executed = sum(1 for t0, t1 in zip(run.plans, ends, strict=True) if math.isfinite(t1)
+                   and any(t0 <= t < t1 and np.any(v != 0.0) for t, v in run.commands))
+    if not executed:
+        return "no executed action (no /tamp/plan followed by moving /tamp/cmd_vel and a rest)"
+    return (f"its {executed} executed action{'s' * (executed != 1)} left the table, observed "
+            "or in most of the model's noisy rollouts")
 
 
 def _scene_of(path: Path, scene_file: Path | None) -> Scene:

@@ -25,14 +25,14 @@ from .episode import EpisodeResult, run_episode
 from .planners import PLANNERS
 from .scene import Scene, SceneError, load_scene
 from .seeds import EVALUATION_FIRST
-from .task import task_of
+from .task import config_of
 from .tasks import GENERATORS, make_scene
 
 
 class _Parser(argparse.ArgumentParser):
     """argparse that prints a one-line reason and exits 2 on bad flags."""
 
-    def error(self, message: str) -> None:  # noqa: D102
+    def error(self, message: str) -> None:
         one_line = message.replace("\n", "\\n")  # an argument's newline stays on one line
         self.exit(2, f"tamp: error: {one_line}\n")
 
@@ -146,6 +146,9 @@ def _parser() -> argparse.ArgumentParser:
                          "goes beside it as FILE.png (default: calibration.json/.png beside "
                          "the first recording)")
     ca.add_argument("--json", action="store_true", help="print one JSON object on one line")
+    ca.add_argument("--seed", type=int, default=0,
+                    help="seed of the model's noisy rollouts and of the bootstrap (default 0): "
+                         "another seed shows the estimate's Monte Carlo spread")
     pl = sub.add_parser("plot", help="redraw a sweep's figures from DIR/results.jsonl")
     pl.add_argument("dir", metavar="DIR")
     rp = sub.add_parser("report", help="the Markdown tables of a study under results/")
@@ -275,11 +278,13 @@ def _calibrate(args: argparse.Namespace) -> int:
     try:
         result = calibrate.calibrate([Path(p) for p in args.mcap],
                                      Path(args.scene) if args.scene else None,
-                                     out.with_suffix(".png"))
+                                     out.with_suffix(".png"), seed=args.seed)
     except calibrate.CalibrationError as exc:
         print(f"tamp: error: {exc}", file=sys.stderr)
         return 2
     calibrate.write(result, out)
+    for why in result["skipped"]:
+        print(f"tamp: warning: left out {why}", file=sys.stderr)
     if args.json:
         print(json.dumps(result))
     else:
@@ -366,7 +371,7 @@ def _episode(args: argparse.Namespace) -> int:
             print(f"tamp: error: --video {args.video}: {problem}", file=sys.stderr)
             return 2
     try:
-        cfg = task_of(scene).config(**dict(args.set))
+        cfg = config_of(scene, **dict(args.set))
     except (ValueError, TypeError) as exc:
         print(f"tamp: error: --set: {exc}", file=sys.stderr)
         return 2

@@ -1,11 +1,17 @@
-"""The command clamp shared by the execution nodes (sim bridge, UR5 driver).
+"""The gripper's command vector and the command clamp shared by the execution nodes (sim
+bridge, UR5 driver).
 
-ROS-free, so the planning core may import it too. Their parameters: `tamp_planner.ros.params`.
+A control u (NU,) = [vx, vy, yaw_rate, finger_rate] (m/s, m/s, rad/s, m/s): the planar
+gripper's velocity command (`tamp_planner.world` builds the actuators it drives). A leaf
+module: the task families and the candidates' builders use NU without the world. ROS-free,
+so the planning core may import it too. The nodes' parameters: `tamp_planner.ros.params`.
 """
 
 from __future__ import annotations
 
 import math
+
+NU = 4  #: control size: vx, vy, yaw rate, finger rate
 
 
 def clamp_planar(vx: float, vy: float, wz: float, max_linear: float, max_yaw: float

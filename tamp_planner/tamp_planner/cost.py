@@ -11,7 +11,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import CostWeights
-from .task import task_of
 from .world import World
 
 #: Cap on d_P (m) inside the exponential, so a dropped object's cost stays finite. chosen:
@@ -86,7 +85,7 @@ def trajectory_costs(world: World, boundaries: np.ndarray, lengths: np.ndarray,
     if with_terminal:
         final = boundaries[np.arange(batch), lengths]
         last = np.clip(lengths - 1, 0, n - 1)
-        term[np.arange(batch), last] = w.w_final * task_of(world).terminal(world, final, w)
+        term[np.arange(batch), last] = w.w_final * world.task.terminal(world, final, w)
     terms["terminal"] = term
     per_action = sum(terms.values())
     per_action = np.where(np.isfinite(per_action), per_action, np.inf)

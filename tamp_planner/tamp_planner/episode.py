@@ -30,7 +30,7 @@ from .reality import Cell, Reality, draw
 from .rollout import Rollouts, per_step
 from .scene import Scene
 from .streams import episode_streams
-from .task import Task, task_of
+from .task import Task, config_of
 from .world import NU, World
 
 REST_SPEED = 0.01  #: m/s; below this an object counts as at rest. chosen.
@@ -129,16 +129,6 @@ def dropped_objects(world: World, state: np.ndarray,
     return [n for n, bad in zip(world.object_names, off | fell, strict=True) if bad]
 
 
-def dropped(world: World, state: np.ndarray) -> bool:
-    """True if any object's centre is off the table top or it fell below its rest height."""
-    return bool(dropped_objects(world, state))
-
-
-def goal_distance(world: World, state: np.ndarray) -> float:
-    """How far (m) the target is from done (the task's `goal_distance`)."""
-    return task_of(world).goal_distance(world, state)
-
-
 def at_rest(world: World, state: np.ndarray) -> bool:
     """All objects slower than REST_SPEED."""
     return bool(np.all(world.object_speeds(state) < REST_SPEED))
@@ -146,7 +136,7 @@ def at_rest(world: World, state: np.ndarray) -> bool:
 
 def ready(world: World, state: np.ndarray) -> bool:
     """The task's target is in place (done, or ready for its final step), all at rest."""
-    return task_of(world).in_place(world, state) and at_rest(world, state)
+    return world.task.in_place(world, state) and at_rest(world, state)
 
 
 def judge(world: World, obs: Observation) -> str | None:
@@ -161,7 +151,7 @@ def final_verdict(world: World, obs: Observation) -> str:
     'dropped' or the task's final failure ('grasp_missed')."""
     if dropped_objects(world, obs.state, obs.heights):
         return "dropped"
-    task = task_of(world)
+    task = world.task
     return "success" if task.holds(world, obs.state) else task.final_failure
 
 
@@ -246,7 +236,7 @@ def run_loop(world: World, policy: Planner, execution: Execution, cfg: PlannerCo
     progress) runs after each decision, before its execution; on_action(i, decision,
     state_after) after each executed action. Raises Interrupted if the execution stops.
     """
-    task = task_of(world)
+    task = world.task
     progress = Progress()
     execution.begin()
     obs = execution.observe()
@@ -385,7 +375,7 @@ def run_episode(scene: Scene, planner: str, b: float, seed: int,
     on_action(i, decision, state_after) is called after each executed action, on_step(state)
     with the execution world's states every Executor.STEP_REPORT_S (for a video).
     """
-    cfg = cfg or task_of(scene).config()
+    cfg = cfg or config_of(scene)
     streams = episode_streams(seed)
     reality = reality or Reality()
     plan_world = World(scene, cfg.physics)

@@ -21,10 +21,14 @@ closes the fingers at the finger speed limit (`close_action`) and judges the hol
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .world import NU, World
+from .commands import NU
+
+if TYPE_CHECKING:
+    from .world import World
 
 #: Distance (m) and angle (rad) within which L_f is zero. chosen: a target touching the palm
 #: sits 0-2 cm past the hand point; 0.15 rad keeps it well inside the 0.15 m opening.

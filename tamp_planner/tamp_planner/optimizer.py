@@ -16,7 +16,6 @@ import numpy as np
 from .config import PlannerConfig
 from .cost import Costs, trajectory_costs
 from .rollout import Rollouts
-from .task import task_of
 from .world import World
 
 
@@ -89,7 +88,7 @@ class TrajectoryOptimizer:
 
     def __init__(self, world: World, rollouts: Rollouts, cfg: PlannerConfig) -> None:
         self.world, self.rollouts, self.cfg = world, rollouts, cfg
-        self.finger = task_of(world).samples_fingers
+        self.finger = world.task.samples_fingers
 
     def evaluate(self, x0: np.ndarray, controls: np.ndarray,
                  lengths: np.ndarray) -> tuple[Costs, np.ndarray, np.ndarray]:

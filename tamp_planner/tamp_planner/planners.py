@@ -16,7 +16,6 @@ from .config import PlannerConfig
 from .cost import trajectory_costs
 from .optimizer import Optimized, TrajectoryOptimizer
 from .rollout import Rollouts
-from .task import task_of
 from .world import NU, World
 
 PLANNERS = ("tampc", "uampc", "mpc")
@@ -57,7 +56,7 @@ class Planner:
             raise ValueError("the planner's settings and its planning world disagree on the "
                              f"physics: {cfg.physics} against {world.physics}")
         self.world, self.cfg, self.b, self.rng = world, cfg, float(b), rng
-        self.task = task_of(world)
+        self.task = world.task
         self.rollouts = rollouts or Rollouts(world, cfg.nthread)
         self.optimizer = TrajectoryOptimizer(world, self.rollouts, cfg)
         self._warm: np.ndarray | None = None

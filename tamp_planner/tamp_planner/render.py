@@ -23,7 +23,6 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from .scene import Scene
-from .task import task_of
 from .world import World
 
 if TYPE_CHECKING:
@@ -112,7 +111,7 @@ def outcome_caption(world: World, success: bool, failure: str | None, n_actions:
     """The caption of an episode's end, e.g. "Goal in 5 actions"."""
     actions = f"{n_actions} action{'' if n_actions == 1 else 's'}"
     if success:
-        return f"{task_of(world).done_word} in {actions}"
+        return f"{world.task.done_word} in {actions}"
     return f"Failed ({failure}) after {actions}"
 
 

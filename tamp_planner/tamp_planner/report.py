@@ -23,6 +23,7 @@ import numpy as np
 
 from .study import _ci95, _wilson95, parse_records, summarize
 from .study import plot as study_plot
+from .tasks import family
 
 #: The sensitivity study's settings, in the order of its table (directory names).
 SENSITIVITY_ORDER = ("default", "tau_x0.5", "tau_x2", "Q_5", "Q_10", "Q_40", "w_e_x0.1",
@@ -65,7 +66,7 @@ def rate_for(rates: dict[str, float], planner: str, task: str) -> float | None:
     a push task (one object: the planner's batching sets the rate), the same planner on
     push-high, then TAMPC on the task; else (clutter: its 6-10x costlier steps set it)
     TAMPC on the task only. None if the bench has none."""
-    proxies = [f"{planner}/push-high/first"] if task.startswith("push") else []
+    proxies = [f"{planner}/push-high/first"] if family(task) == family("push-high") else []
     for name in (f"{planner}/{task}/first", *proxies, f"tampc/{task}/first"):
         if name in rates:
             return rates[name]

@@ -37,13 +37,11 @@ from typing import Any
 import numpy as np
 import yaml
 
+from .task import FAMILIES
 from .yamlfile import YamlFileError, key_name, one_line, read_yaml, short_repr, type_name
 
 SHAPES = ("box", "cylinder")
-#: The scene tasks (families, see `tamp_planner.task`), each with whether its scenes have a
-#: goal region: a push has one; a clutter target is grasped where it stands.
-GOAL_REGION: dict[str, bool] = {"push": True, "clutter": False}
-TASKS = tuple(GOAL_REGION)
+TASKS = tuple(FAMILIES)  #: the scene tasks: the families of `tamp_planner.task`
 MAX_MAGNITUDE = 1e3  #: the largest number a scene may hold (m, kg, rad, friction)
 
 
@@ -294,7 +292,7 @@ def _parse_gripper(d: Any) -> GripperSpec:
 
 
 def _parse_goal(d: Any, task: str) -> Goal | None:
-    if not GOAL_REGION[task]:
+    if not FAMILIES[task].has_goal:
         if d is not None:
             raise SceneError("goal", f"a {task} scene has no goal region (the target is "
                              "grasped)")

@@ -7,8 +7,7 @@ also its episode's seed (`tamp_planner.streams`).
 
 from __future__ import annotations
 
-TUNING_SEEDS = range(0, 100_000)  #: for tuning constants and for tests
-EVALUATION_FIRST = 100_000  #: evaluation seeds are EVALUATION_FIRST and up
+EVALUATION_FIRST = 100_000  #: evaluation seeds are EVALUATION_FIRST and up; below: tuning
 
 
 def kind(seed: int) -> str:

@@ -37,7 +37,7 @@ from .config import PlannerConfig, parse_uncertainty
 from .episode import run_episode
 from .reality import load_reality
 from .seeds import kind
-from .task import task_of
+from .task import config_of
 from .tasks import make_scene
 
 RAY_OBJECT_STORE_BYTES = 256 * 2**20  #: object store of a local Ray instance (bytes). chosen.
@@ -81,7 +81,7 @@ def run_job(job: Job, nthread: int | None = None,
     `tamp episode --json` field plus the level, the scene seed and the configuration hash.
     If `states` is a list, the state (nstate,) after each action is appended to it."""
     scene = make_scene(job.task, job.seed)
-    cfg = task_of(scene).config(**{**dict(job.settings), "nthread": nthread})
+    cfg = config_of(scene, **{**dict(job.settings), "nthread": nthread})
 
     def on_action(_i: int, _decision: object, state: np.ndarray) -> None:
         if states is not None:

@@ -269,6 +269,11 @@ GENERATORS: dict[str, Callable[[int], Scene]] = {
 }
 
 
+def family(task: str) -> str:
+    """The task family (`tamp_planner.task`) of a named generator's scenes."""
+    return make_scene(task, 0).task
+
+
 def make_scene(task: str, seed: int) -> Scene:
     """The seeded scene of a named task. Raises ValueError for an unknown task."""
     try:

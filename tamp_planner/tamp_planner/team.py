@@ -91,7 +91,7 @@ class Team:
                 rollout.rollout([self.model] * len(task.x0), [data], task.x0, task.inputs,
                                 control_spec=task.spec, nstep=task.inputs.shape[1],
                                 state=task.out, skip_checks=True)
-        except BaseException as exc:  # noqa: BLE001 -- handed to the caller of run()
+        except BaseException as exc:  # handed to the caller of run()
             return exc
 
 

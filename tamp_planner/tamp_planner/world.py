@@ -15,10 +15,12 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from .commands import NU
 from .config import PhysicsConfig
 from .scene import ObjectSpec, Scene
+from .task import Task, task_of
 
-NU = 4  #: control size: vx, vy, yaw rate, finger rate
+__all__ = ["NU", "STATE_SPEC", "World", "quat_yaw"]
 STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
 # Collision bits: a geom's contype is its own kind, its conaffinity the kinds it touches.
 _TABLE, _OBJECT, _GRIPPER = 1, 2, 4
@@ -167,10 +169,9 @@ class World:
         """physics: the MuJoCo settings; None takes the scene task's defaults. The model's
         timestep is physics.timestep, the one physics step of everything built on it.
         com_offsets: the objects' centre-of-mass offsets of an execution world (m)."""
+        self.task: Task = task_of(scene)  #: the scene's task family, held once
         if physics is None:
-            from .task import task_of  # the task package builds on this module
-
-            physics = task_of(scene).config().physics
+            physics = self.task.config().physics
         self.scene = scene
         self.physics = physics
         self.spec = build_spec(scene, self.physics, com_offsets)

@@ -88,7 +88,7 @@ class _Loader(yaml.SafeLoader):
         self._depth = 0
         self._open_anchors: list[str] = []
 
-    def compose_node(self, parent: Any, index: Any) -> Any:  # noqa: D102
+    def compose_node(self, parent: Any, index: Any) -> Any:
         event = self.peek_event()
         if isinstance(event, yaml.AliasEvent):
             if event.anchor in self._open_anchors:
@@ -106,7 +106,7 @@ class _Loader(yaml.SafeLoader):
             self._depth -= 1
             self._open_anchors.pop()
 
-    def construct_object(self, node: yaml.Node, deep: bool = False) -> Any:  # noqa: D102
+    def construct_object(self, node: yaml.Node, deep: bool = False) -> Any:
         try:
             return super().construct_object(node, deep)
         except yaml.YAMLError:

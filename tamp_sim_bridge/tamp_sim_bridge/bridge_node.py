@@ -1,5 +1,5 @@
 """ROS 2 node `tamp_sim_bridge`: the stochastic MuJoCo execution world behind the topics
-of OptiTrack and the UR5 (DESIGN.md, "Interfaces"), so that the planner cannot tell it
+of OptiTrack and the UR5 (the README's topic table), so that the planner cannot tell it
 from the real cell.
 
 Threads: the executor (main thread) runs the command callbacks, which only clamp and
@@ -226,7 +226,7 @@ class SimBridge(Node):
                         f"{self.pacer.dropped_s:.3f} s of sim time dropped so far",
                         throttle_duration_sec=_WARN_PERIOD_S)
                 self._stop.wait(self.pacer.wait_s(self.sim.time))
-        except Exception as exc:  # noqa: BLE001 - reported, then the node shuts down
+        except Exception as exc:  # reported, then the node shuts down
             if self._stop.is_set() or not self.context.ok():
                 return
             self.error = exc

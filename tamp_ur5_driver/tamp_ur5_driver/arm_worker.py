@@ -108,7 +108,7 @@ def serve(conn: Connection) -> None:
             return
         try:
             arm, reply = handle(arm, request)
-        except Exception as exc:  # noqa: BLE001 - every failure goes back to the driver
+        except Exception as exc:  # every failure goes back to the driver
             reply = ("error", f"{type(exc).__name__}: {exc}")
         conn.send(reply)
 

@@ -58,7 +58,7 @@ def pick_host(pid: int | None = None, hold: list[IO[str]] = _HOST_LOCK) -> str:
     if os.environ.get("TAMP_FAKES_HOST"):
         return os.environ["TAMP_FAKES_HOST"]
     for host in candidate_hosts(os.getpid() if pid is None else pid):
-        f = open(Path(tempfile.gettempdir()) / f"tamp-fakes-{host}.lock", "a")  # noqa: SIM115
+        f = open(Path(tempfile.gettempdir()) / f"tamp-fakes-{host}.lock", "a")
         try:
             fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:

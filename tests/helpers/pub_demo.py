@@ -95,7 +95,7 @@ def main() -> int:
     rclpy.init(context=context, domain_id=args.domain,
                signal_handler_options=SignalHandlerOptions.NO)
     node = Node("pub_demo", context=context)
-    log = open(args.log, "a", encoding="utf-8") if args.log else None  # noqa: SIM115
+    log = open(args.log, "a", encoding="utf-8") if args.log else None
     try:
         publish_loop(node, args, log)
     except KeyboardInterrupt:

@@ -2,8 +2,8 @@
 conversions.
 
 Shared by the planner node, the sim bridge, the UR5 driver, bringup and the recorder so
-that they stay interchangeable (DESIGN.md, "Interfaces"). This module imports rclpy and
-message packages, so the planning core never imports it.
+that they stay interchangeable (the README's topic table, "The ROS 2 stack"). This module
+imports rclpy and message packages, so the planning core never imports it.
 """
 
 from __future__ import annotations
@@ -70,8 +70,6 @@ FIXED_TOPICS = (
     Topic(CLOCK, "rosgraph_msgs/msg/Clock", CLOCK_QOS, "sim bridge off real time"),
     Topic(DIAGNOSTICS, "diagnostic_msgs/msg/DiagnosticArray", RELIABLE_QOS, "UR5 driver"),
 )
-#: The planner's publishers: a recording must hear them from their first message.
-PLANNER_TOPICS = tuple(t.name for t in FIXED_TOPICS if t.publisher == "planner")
 
 
 def stack_topics(bodies: Iterable[str]) -> list[Topic]:

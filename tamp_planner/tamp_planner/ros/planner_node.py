@@ -266,7 +266,7 @@ class PlannerNode(Node):
                               p.time_limit_s, on_decision=self._on_decision)
         except Interrupted:
             return
-        except Exception as exc:  # noqa: BLE001 - reported: a failed status, exit 1
+        except Exception as exc:  # reported: a failed status, exit 1
             self.error = f"planner error: {type(exc).__name__}: {exc}"
             self.get_logger().fatal(self.error)
             self._set_command(np.zeros(NU))

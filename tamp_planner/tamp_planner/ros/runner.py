@@ -18,7 +18,6 @@ import sys
 import tempfile
 import threading
 from collections.abc import Callable
-from typing import Protocol
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -27,16 +26,6 @@ from rclpy.signals import SignalHandlerOptions
 
 from .params import ParamError
 from .priority import raise_priority, restore_priority
-
-
-class StackNode(Protocol):
-    """What `run_node` needs of a node besides rclpy's Node."""
-
-    def shutdown(self) -> None:
-        """Stop the node's own threads and leave the robot still."""
-
-    def exit_code(self) -> int:
-        """0, or 1 where the node stopped on a fault of its own."""
 
 
 def _spin(executor: SingleThreadedExecutor) -> None:

@@ -10,11 +10,14 @@ task modules asks which task a scene is.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..config import CostWeights, PlannerConfig, config_from_overrides
-from ..world import World
+
+if TYPE_CHECKING:
+    from ..world import World
 
 
 class Task:
@@ -31,6 +34,8 @@ class Task:
     done_word: str = "Goal"
     #: the failure of a final step that did not work (see `holds`)
     final_failure: str = "failed"
+    #: whether this family's scenes have a goal region (the scene schema asks)
+    has_goal: bool = True
 
     def config(self, **overrides: object) -> PlannerConfig:
         """This family's default PlannerConfig with flat overrides on top (`nthread=2`,

@@ -3,12 +3,16 @@ close the fingers on it (see `tamp_planner.grasp`)."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .. import grasp
 from ..config import CostWeights, PlannerConfig
-from ..world import World
 from .base import Task
+
+if TYPE_CHECKING:
+    from ..world import World
 
 
 class ClutterTask(Task):
@@ -26,6 +30,7 @@ class ClutterTask(Task):
     samples_fingers = True
     done_word = "Grasped"
     final_failure = "grasp_missed"
+    has_goal = False  #: the target is grasped where it stands
 
     def terminal(self, world: World, states: np.ndarray, w: CostWeights) -> np.ndarray:
         return grasp.grasp_terminal(world, states, w.w_phi)

@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ..actions import push_path, push_route, unit
 from ..config import CostWeights
-from ..world import World
 from .base import Task
+
+if TYPE_CHECKING:
+    from ..world import World
 
 
 def push_terminal(world: World, states: np.ndarray) -> np.ndarray:
