@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from tamp_planner.rollout import Rollouts, noise_force_scale, per_step, velocity_noise_force
-from tamp_planner.team import Task, Team
+from tamp_planner.team import Chunk, Team
 from tamp_planner.world import World
 
 
@@ -81,7 +81,7 @@ def test_the_team_runs_tasks_on_all_its_threads_at_once(push_low_world: World) -
     x0 = push_low_world.get_state()[None]
     outs = [np.empty((1, 5, len(x0[0]))) for _ in range(2)]
     ctrl = np.zeros((1, 5, model.nu))
-    team.run([Task(x0, ctrl, mujoco.mjtState.mjSTATE_CTRL.value, out) for out in outs])
+    team.run([Chunk(x0, ctrl, mujoco.mjtState.mjSTATE_CTRL.value, out) for out in outs])
     team.close()
     assert seen == {"MainThread", "rollout-1"}
     assert all(np.isfinite(out).all() for out in outs)
@@ -93,8 +93,8 @@ def test_an_error_in_a_helper_thread_reaches_the_caller_and_the_team_goes_on(
     team = Team(model, 2)
     x0 = push_low_world.get_state()[None]
     spec = mujoco.mjtState.mjSTATE_CTRL.value
-    good = Task(x0, np.zeros((1, 50, model.nu)), spec, np.empty((1, 50, x0.shape[1])))
-    bad = Task(x0, np.zeros((1, 40, model.nu)), spec, "not an array")
+    good = Chunk(x0, np.zeros((1, 50, model.nu)), spec, np.empty((1, 50, x0.shape[1])))
+    bad = Chunk(x0, np.zeros((1, 40, model.nu)), spec, "not an array")
     with pytest.raises(TypeError):
         team.run([good, bad])
 
@@ -124,10 +124,10 @@ def test_prepare_steps_run_one_at_a_time_in_the_tasks_order(push_low_world: Worl
         order.append(k)
         running.release()
 
-    tasks = [Task(x0, np.zeros((1, 30 + 10 * (k % 3), model.nu)), spec,
-                  np.empty((1, 30 + 10 * (k % 3), x0.shape[1])), lambda k=k: prepare(k))
-             for k in range(12)]
-    team.run(tasks)
+    chunks = [Chunk(x0, np.zeros((1, 30 + 10 * (k % 3), model.nu)), spec,
+                    np.empty((1, 30 + 10 * (k % 3), x0.shape[1])), lambda k=k: prepare(k))
+              for k in range(12)]
+    team.run(chunks)
     team.close()
     assert order == list(range(12))
 
@@ -146,7 +146,7 @@ def test_noise_drawn_chunk_by_chunk_equals_one_draw_for_the_batch(push_low_world
     inputs = np.concatenate([ctrl, force], axis=-1)
     spec = mujoco.mjtState.mjSTATE_CTRL.value | mujoco.mjtState.mjSTATE_QFRC_APPLIED.value
     manual = np.empty_like(noisy)
-    one._team.run([Task(np.tile(x0, (20, 1)), inputs, spec, manual)])
+    one._team.run([Chunk(np.tile(x0, (20, 1)), inputs, spec, manual)])
     one.close()
     np.testing.assert_array_equal(noisy, manual)
     assert np.ptp(noisy[:, -1, w.index.qpos0 + w.index.obj_qpos[0]]) > 0.0  # rows differ

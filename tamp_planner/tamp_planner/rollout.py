@@ -34,7 +34,7 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
-from .team import Task, Team
+from .team import Chunk, Team
 from .world import NU, STATE_SPEC, World
 
 _CONTROL_SPEC = mujoco.mjtState.mjSTATE_CTRL.value
@@ -125,7 +125,7 @@ class _Batch(NamedTuple):
 class Rollouts:
     """Runs many open-loop control sequences at once on a persistent `Team` of threads."""
 
-    #: a batch of B rows is split into about this many tasks per thread, for balance
+    #: a batch of B rows is split into about this many chunks per thread, for balance
     CHUNKS_PER_THREAD = 4
 
     def __init__(self, world: World, nthread: int | None = None,
@@ -192,7 +192,7 @@ class Rollouts:
         Noise is drawn chunk by chunk, in row order, as the team takes the chunks: the
         same numbers as one draw for the whole batch, while other chunks already run.
         """
-        tasks = []
+        chunks = []
         for batch in sorted(batches, key=lambda c: -c.inputs.shape[0] * c.inputs.shape[1]):
             x0, inputs, spec, out, noise = batch
             if not inputs.size:
@@ -201,10 +201,10 @@ class Rollouts:
             # chunks of sizes differing by at most one row, so that they even out
             cuts = np.linspace(0, len(x0), min(len(x0), self.nthread * self.CHUNKS_PER_THREAD)
                                + 1).round().astype(int)
-            tasks += [Task(x0[i:j], inputs[i:j], spec, out[i:j],
-                           None if noise is None else functools.partial(noise, i, j))
-                      for i, j in zip(cuts[:-1], cuts[1:], strict=True)]
-        self._team.run(tasks)
+            chunks += [Chunk(x0[i:j], inputs[i:j], spec, out[i:j],
+                             None if noise is None else functools.partial(noise, i, j))
+                       for i, j in zip(cuts[:-1], cuts[1:], strict=True)]
+        self._team.run(chunks)
         if self.calls is not None:
             self.calls += [(c.x0, c.inputs, c.spec) for c in batches if c.inputs.size]
 

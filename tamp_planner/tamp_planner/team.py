@@ -1,14 +1,14 @@
-"""A team of threads that runs `mujoco.rollout` tasks from one shared queue.
+"""A team of threads that runs `mujoco.rollout` chunks from one shared queue.
 
 `mujoco.rollout`'s own pool splits one batched call among its threads and waits for the
 slowest. A decision makes several batches of different lengths (1 to 10 actions) back to
-back, so its threads would idle at the end of every batch. A `Team` takes all the tasks
+back, so its threads would idle at the end of every batch. A `Team` takes all the chunks
 of one step at once, and a thread that finishes one takes the next: no barrier between
 batches. `mujoco.rollout` releases the GIL, so Python threads run the physics in
 parallel.
 
-A task may carry a `prepare` step (drawing its noise forces). Prepare steps run one at a
-time and in the tasks' order, so a random stream is consumed exactly as if one thread
+A chunk may carry a `prepare` step (drawing its noise forces). Prepare steps run one at a
+time and in the chunks' order, so a random stream is consumed exactly as if one thread
 had drawn everything first, while the other threads are already simulating.
 """
 
@@ -24,7 +24,7 @@ import mujoco.rollout
 import numpy as np
 
 
-class Task(NamedTuple):
+class Chunk(NamedTuple):
     """Rows of equal length T rolled out by one thread."""
 
     x0: np.ndarray  #: (B, nstate) initial FULLPHYSICS states
@@ -61,11 +61,11 @@ class Team:
         for rollout, _data in self._members:
             rollout.close()
 
-    def run(self, tasks: list[Task]) -> None:
-        """Run every task, taken in the given order (put the longest first), and return
+    def run(self, chunks: list[Chunk]) -> None:
+        """Run every chunk, taken in the given order (put the longest first), and return
         when all are done. The first error of any thread is raised here."""
-        shared = iter(tasks)
-        helpers = self._inboxes[: len(tasks) - 1]
+        shared = iter(chunks)
+        helpers = self._inboxes[: len(chunks) - 1]
         for box in helpers:
             box.put(shared)
         error = self._drain(0, shared)
@@ -78,21 +78,21 @@ class Team:
         while (shared := self._inboxes[i - 1].get()) is not None:
             self._done.put(self._drain(i, shared))
 
-    def _drain(self, i: int, shared: Iterator[Task]) -> BaseException | None:
+    def _drain(self, i: int, shared: Iterator[Chunk]) -> BaseException | None:
         rollout, data = self._members[i]
         try:
             while True:
-                with self._lock:  # take the next task and prepare it, in order
-                    task = next(shared, None)
-                    if task is None:
+                with self._lock:  # take the next chunk and prepare it, in order
+                    chunk = next(shared, None)
+                    if chunk is None:
                         return None
-                    if task.prepare is not None:
-                        task.prepare()
-                rollout.rollout([self.model] * len(task.x0), [data], task.x0, task.inputs,
-                                control_spec=task.spec, nstep=task.inputs.shape[1],
-                                state=task.out, skip_checks=True)
+                    if chunk.prepare is not None:
+                        chunk.prepare()
+                rollout.rollout([self.model] * len(chunk.x0), [data], chunk.x0, chunk.inputs,
+                                control_spec=chunk.spec, nstep=chunk.inputs.shape[1],
+                                state=chunk.out, skip_checks=True)
         except BaseException as exc:  # handed to the caller of run()
             return exc
 
 
-__all__ = ["Task", "Team"]
+__all__ = ["Chunk", "Team"]
