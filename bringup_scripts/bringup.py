@@ -230,7 +230,7 @@ class Supervisor:
         from std_msgs.msg import Float64
 
         from tamp_planner.ros import interface
-        from tamp_planner.ros.markers import status_from_msg
+        from tamp_planner.topics import status_values
 
         self._rclpy, self._ros_io, self.watch = rclpy, interface, Watch()
         self.context = Context()
@@ -245,7 +245,7 @@ class Supervisor:
                                                    interface.COMMAND_QOS)
 
         def on_status(msg: Any) -> None:
-            values = status_from_msg(msg)
+            values = status_values(msg)
             with self.watch.lock:
                 self.watch.state = values.get("state", self.watch.state)
                 self.watch.values = values

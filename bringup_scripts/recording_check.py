@@ -29,9 +29,8 @@ from mcap.exceptions import McapError
 
 from tamp_planner.recording import Recording
 from tamp_planner.ros.execution import CUT_SHORT  # an action the planner cut short
+from tamp_planner.topics import CMD_VEL, FINAL, PLAN, STATUS, status_values
 
-PLAN, STATUS, CMD_VEL = "/tamp/plan", "/tamp/status", "/tamp/cmd_vel"
-FINAL = ("success", "failed")
 #: Share of an action's dt x rate commands that must be in the recording. chosen: the
 #: node streams at its timer's rate, which a loaded machine stretches by a few percent.
 #: An action the planner cut short says so in its status and is not counted (CUT_SHORT).
@@ -40,11 +39,8 @@ COVERAGE = 0.8
 
 def _status_state(msg: object) -> tuple[str, str] | None:
     """(state, reason) of a /tamp/status message, or None if it is not the planner's."""
-    for status in getattr(msg, "status", []):
-        if status.name == "tamp_planner":
-            reason = next((v.value for v in status.values if v.key == "reason"), "")
-            return status.message, reason
-    return None
+    values = status_values(msg)
+    return (values["state"], values.get("reason", "")) if "state" in values else None
 
 
 def read_run(path: Path) -> tuple[list[str], list[int], list[tuple[int, bool]], bool]:

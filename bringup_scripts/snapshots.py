@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import struct
 import sys
 from collections.abc import Iterator
 from contextlib import closing
@@ -37,17 +36,18 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-TOOL_POSE = "/ur5/tool_pose"  # the topic names of tamp_planner.ros.interface (which needs rclpy)
-JOINT_STATES = "/ur5/joint_states"
-PLAN = "/tamp/plan"
-STATUS = "/tamp/status"
-FINAL = ("success", "failed")  #: /tamp/status states that end a run
+from tamp_planner.recording import Recording as McapFile
+from tamp_planner.topics import (
+    FINAL,
+    JOINT_STATES,
+    PLAN,
+    STATUS,
+    TOOL_POSE,
+    body_topic,
+    status_values,
+)
+
 MCAP_MAGIC = b"\x89MCAP0\r\n"
-
-
-def body_topic(name: str) -> str:
-    """Motion-capture topic of a rigid body (as interface.body_topic)."""
-    return f"/optitrack/{name}/pose"
 
 
 class SnapshotError(Exception):
@@ -95,14 +95,6 @@ def planar(pose: Any) -> list[float]:
     return [float(p.x), float(p.y), float(yaw)]
 
 
-def _status(msg: Any) -> dict[str, str]:
-    """The planner's values of a decoded /tamp/status message (as tamp_planner.ros.markers does)."""
-    for s in msg.status:
-        if s.name == "tamp_planner":
-            return {kv.key: kv.value for kv in s.values}
-    return {}
-
-
 def check_mcap(path: Path) -> None:
     """Raise SnapshotError unless path is a readable file that starts as MCAP does."""
     try:
@@ -115,21 +107,12 @@ def check_mcap(path: Path) -> None:
 
 
 def _messages(path: Path, topics: list[str], rec: Recording) -> Iterator[tuple[str, int, Any]]:
-    """(topic, log time ns, decoded message) in file order; sets rec.truncated on an early
-    end or a damaged record, after yielding every message before it."""
-    from mcap.exceptions import McapError
-    from mcap.reader import NonSeekingReader
-    from mcap_ros2.decoder import DecoderFactory
-
+    """(topic, log time ns, decoded message) in file order (`tamp_planner.recording`); sets
+    rec.truncated on an early end or a damaged record, after every message before it."""
     check_mcap(path)
-    with open(path, "rb") as handle:
-        reader = NonSeekingReader(handle, validate_crcs=True, decoder_factories=[DecoderFactory()])
-        try:
-            for _, channel, message, decoded in reader.iter_decoded_messages(
-                    topics=topics, log_time_order=False):
-                yield channel.topic, message.log_time, decoded
-        except (McapError, struct.error, ValueError, EOFError):
-            rec.truncated = True
+    mcap = McapFile(path)
+    yield from mcap.messages(topics)
+    rec.truncated = mcap.truncated
 
 
 def read_recording(path: Path, objects: list[str]) -> Recording:
@@ -146,7 +129,7 @@ def read_recording(path: Path, objects: list[str]) -> Recording:
         elif topic == PLAN:
             rec.plans.append(t)
         elif topic == STATUS:
-            _on_status(rec, t, _status(msg))
+            _on_status(rec, t, status_values(msg))
     for series in (*rec.poses.values(), rec.fingers):
         series.sort()
     rec.plans.sort()

@@ -27,8 +27,8 @@ from sensor_msgs.msg import JointState
 from rostools import START_TIMEOUT_S, Probe, Starter, bringup_domain, ros_domain, ros_env
 from tamp_planner.episode import run_episode
 from tamp_planner.ros import interface
-from tamp_planner.ros.markers import status_from_msg
 from tamp_planner.tasks import make_scene
+from tamp_planner.topics import status_values
 
 ROOT = Path(__file__).resolve().parents[1]
 BRINGUP = [sys.executable, str(ROOT / "bringup_scripts" / "bringup.py")]
@@ -50,7 +50,7 @@ def _scene_file(tmp_path: Path, task: str = "push-low", seed: int = 3) -> Path:
 
 
 def _status(probe: Probe) -> list[tuple[float, dict[str, str]]]:
-    return [(t, status_from_msg(m)) for t, m in probe.messages(interface.STATUS)]
+    return [(t, status_values(m)) for t, m in probe.messages(interface.STATUS)]
 
 
 def _wait(predicate, what: str, timeout_s: float = START_TIMEOUT_S) -> None:
@@ -90,7 +90,7 @@ def test_full_episode_over_ros_succeeds_and_is_recorded(tmp_path: Path) -> None:
             assert "offered_qos_profiles" in channel.metadata
             topics[channel.topic] = topics.get(channel.topic, 0) + 1
             if channel.topic == interface.STATUS:
-                last_status = status_from_msg(decoded)
+                last_status = status_values(decoded)
             if channel.topic == interface.SCENE:
                 last_scene = decoded
     for topic in (interface.body_topic("object"), interface.TOOL_POSE, interface.CMD_VEL,

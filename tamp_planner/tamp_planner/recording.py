@@ -1,7 +1,9 @@
 """Read a recording (MCAP, ROS 2 CDR) up to where it ends, whole or not.
 
-A run's file can end early: the recorder was killed (no summary, no footer) or the disk
-filled up (the last chunk cut off). A seeking reader starts from the footer and fails on
+The one MCAP reader of the recordings' readers: the recording check, `tamp calibrate`,
+the snapshots and the crash tests. A run's file can end early: the recorder was killed
+(no summary, no footer) or the disk filled up (the last chunk cut off); a damaged chunk
+fails its CRC. A seeking reader starts from the footer and fails on
 such a file before its first message; this one reads front to back, decodes every whole
 message and says whether the file ended early.
 """
@@ -32,7 +34,8 @@ class Recording:
         from mcap_ros2.decoder import DecoderFactory
 
         with self.path.open("rb") as f:
-            reader = NonSeekingReader(f, decoder_factories=[DecoderFactory()])
+            reader = NonSeekingReader(f, validate_crcs=True,
+                                      decoder_factories=[DecoderFactory()])
             try:
                 for _s, channel, message, decoded in reader.iter_decoded_messages(
                         topics=list(topics) if topics is not None else None,

@@ -22,18 +22,20 @@ from rclpy.qos import (
 )
 from sensor_msgs.msg import JointState
 
-FRAME = "table"  #: every pose is in the table frame: origin at the top's centre, z up
-TOOL_POSE = "/ur5/tool_pose"
-JOINT_STATES = "/ur5/joint_states"
-CMD_VEL = "/tamp/cmd_vel"
-GRIPPER_CMD = "/tamp/gripper_cmd"
-PLAN = "/tamp/plan"
-STATUS = "/tamp/status"
-SCENE = "/tamp/scene"
-CLOCK = "/clock"
-DIAGNOSTICS = "/ur5/diagnostics"
-#: JointState names of the planar gripper (m, m, rad, m)
-JOINT_NAMES = ("planar_x", "planar_y", "planar_yaw", "fingers")
+from ..topics import (  # the names, frame and keys: one table, ROS-free (tamp_planner.topics)
+    CLOCK,
+    CMD_VEL,
+    DIAGNOSTICS,
+    FRAME,
+    GRIPPER_CMD,
+    JOINT_NAMES,
+    JOINT_STATES,
+    PLAN,
+    SCENE,
+    STATUS,
+    TOOL_POSE,
+    body_topic,
+)
 
 SENSOR_QOS: QoSProfile = qos_profile_sensor_data  #: best effort, keep last 5
 COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -77,11 +79,6 @@ def stack_topics(bodies: Iterable[str]) -> list[Topic]:
     poses = [Topic(body_topic(b), "geometry_msgs/msg/PoseStamped", SENSOR_QOS,
                    "bridge or driver") for b in bodies]
     return [*poses, *FIXED_TOPICS]
-
-
-def body_topic(name: str) -> str:
-    """Motion-capture topic of a rigid body: /optitrack/<name>/pose."""
-    return f"/optitrack/{name}/pose"
 
 
 def planar_pose_msg(x: float, y: float, yaw: float, z: float, stamp, frame: str = FRAME

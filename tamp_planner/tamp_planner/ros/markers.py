@@ -23,6 +23,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from ..config import PlannerConfig
 from ..planners import Decision
+from ..topics import PLANNER_STATUS
 from ..world import World
 from .interface import FRAME
 
@@ -90,7 +91,7 @@ def status_msg(status: dict, stamp) -> DiagnosticArray:
     msg = DiagnosticArray()
     msg.header.stamp = stamp
     msg.header.frame_id = FRAME
-    s = DiagnosticStatus(name="tamp_planner", hardware_id="tamp_planner")
+    s = DiagnosticStatus(name=PLANNER_STATUS, hardware_id=PLANNER_STATUS)
     s.level = _LEVELS.get(str(status["state"]), DiagnosticStatus.WARN)
     s.message = str(status["state"])
     s.values = [KeyValue(key=str(k), value=_fmt(v)) for k, v in status.items()]
@@ -104,9 +105,3 @@ def _fmt(value: object) -> str:
     return str(value)
 
 
-def status_from_msg(msg: DiagnosticArray) -> dict[str, str]:
-    """The values of a /tamp/status message as a dict (for bringup and tests)."""
-    for s in msg.status:
-        if s.name == "tamp_planner":
-            return {kv.key: kv.value for kv in s.values}
-    return {}
