@@ -54,7 +54,6 @@ DOMAIN_IDS = range(1, 102)  #: ids a run may take (ROS 2 allows 0-101 on Linux)
 #: takes 0.1 s, now and then 2.5 s)
 RECORD_WAIT_S = 15.0
 PLANNERS = ("tampc", "uampc", "mpc")
-COMMAND_RATE_HZ = 50.0  #: the planner node's command rate (its default)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -568,9 +567,8 @@ def run(args: argparse.Namespace) -> int:
             stats = stack.stats() if args.episodes > 1 else None
             if ep is eps[-1] or outcome == "aborted":  # its last log lines before ours
                 stack.stop()
-            codes.append(report(with_seed(args, ep.seed),
-                                outcome, reason, sup.watch, ep.mcap, wall,
-                                _planner_dt(args, ep.scene_file), stats))
+            codes.append(report(with_seed(args, ep.seed), outcome, reason, sup.watch, ep.mcap,
+                                wall, stats))
             if outcome == "aborted":
                 break
     finally:
@@ -582,20 +580,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"bringup: {len(codes)} of {len(eps)} episodes run, "
               f"{sum(c == 0 for c in codes)} succeeded with a complete recording")
     return max(codes, key=lambda c: (c == 3, c == 4, c == 1, c))
-
-
-def _planner_dt(args: argparse.Namespace, scene_file: Path) -> float:
-    """The planner's action duration dt (s): --param dt=..., or the scene task's default."""
-    import yaml
-
-    from tamp_planner.scene import load_scene
-    from tamp_planner.task import config_of
-
-    given = dict(item.split("=", 1) for item in args.param)
-    try:
-        return float(yaml.safe_load(given["dt"]))
-    except (KeyError, ValueError, TypeError, yaml.YAMLError):  # none, or the node refused it
-        return config_of(load_scene(scene_file)).dt
 
 
 def run_record(args: argparse.Namespace, outcome: str, reason: str | None, watch: Watch,
@@ -628,13 +612,14 @@ def run_record(args: argparse.Namespace, outcome: str, reason: str | None, watch
 
 
 def report(args: argparse.Namespace, outcome: str, reason: str | None, watch: Watch,
-           mcap: Path, wall_s: float, dt: float,
-           stats: dict[str, dict[str, float]] | None = None) -> int:
-    """Check the recording of a finished episode (`check_recording`), print the run's
-    summary (and its record as the JSON last line, with `recording`: [] or its problems);
-    return the exit status (4: the episode ended but its recording misses part of it)."""
+           mcap: Path, wall_s: float, stats: dict[str, dict[str, float]] | None = None) -> int:
+    """Check the recording of a finished episode (`check_recording`, at the dt and command
+    rate the planner's status gives), print the run's summary (and its record as the JSON
+    last line, with `recording`: [] or its problems); return the exit status (4: the
+    episode ended but its recording misses part of it)."""
     record = run_record(args, outcome, reason, watch, mcap, wall_s)
-    problems = (check_recording(mcap, record["n_actions"], dt, COMMAND_RATE_HZ)
+    problems = (check_recording(mcap, record["n_actions"], float(watch.values["dt"]),
+                                float(watch.values["command_rate_hz"]))
                 if outcome in ("success", "failed") else [])
     record["recording"] = problems
     if stats is not None:  # a batch: the long-lived processes after this episode

@@ -114,7 +114,11 @@ class PlannerNode(Node):
         self._cmd = np.zeros(NU)
         self._cmd_lock = threading.Lock()
         self._wake = threading.Event()  #: the command changed: stream it now
-        self._status: dict[str, object] = {"state": "waiting", "reason": "no motion capture yet"}
+        #: every status carries the node's action duration and command rate, so that a
+        #: reader of the run (bringup's recording check) need not resolve its settings again
+        self._status: dict[str, object] = {"state": "waiting", "reason": "no motion capture yet",
+                                           "dt": self.cfg.dt,
+                                           "command_rate_hz": p.command_rate_hz}
         self._stop = stop
         self._fault: str | None = "no motion capture yet"
         self.result: EpisodeResult | None = None
