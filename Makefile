@@ -29,7 +29,7 @@ $(STAMP): ros_ws/requirements.txt $(foreach p,$(PACKAGES),$(p)/setup.py)
 # the run: runs/<stamp>.mcap, its scene runs/<stamp>.scene.yaml, snapshots runs/<stamp>-snapshots/
 demo: $(STAMP)
 	@run=runs/$$(date +%Y%m%d-%H%M%S); \
-	$(PY) bringup_scripts/bringup.py --robot sim --task push-high --seed 1 --planner tampc \
+	$(PY) bringup_scripts/bringup.py --robot sim --scenario push-high --seed 1 --planner tampc \
 	  --record $$run.mcap; status=$$?; \
 	if [ -f $$run.mcap ]; then \
 	  $(PY) bringup_scripts/snapshots.py $$run.mcap --out $$run-snapshots || \

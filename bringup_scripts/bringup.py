@@ -1,6 +1,6 @@
 """Bring up the stack: recorder, execution side (sim bridge or UR5 driver) and planner node.
 
-    python bringup_scripts/bringup.py --robot sim --task push-high --seed 1 [--json]
+    python bringup_scripts/bringup.py --robot sim --scenario push-high --seed 1 [--json]
 
 Each node runs as its own process on a ROS domain id of its own (a lock file per id keeps
 concurrent runs on one machine apart) with discovery kept on localhost. The script
@@ -66,7 +66,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     """The command line."""
     p = _Parser(description="Run one pushing episode over ROS 2, recorded to MCAP.")
     p.add_argument("--robot", choices=("sim", "ur5"), default="sim")
-    p.add_argument("--task", default="push-high", help="scene generator (default push-high)")
+    p.add_argument("--scenario", "--task", dest="scenario", default="push-high",
+                   help="scene generator (default push-high; --task: its old name)")
     p.add_argument("--seed", type=int, default=0, help="scene seed, and the nodes' seeds")
     p.add_argument("--scene", metavar="FILE", help="YAML scene instead of the generated one")
     p.add_argument("--planner", choices=PLANNERS, default="tampc")
@@ -350,15 +351,15 @@ class RecorderWatch:
 
 def _scene_file(args: argparse.Namespace, mcap: Path) -> Path:
     """Validate --scene, or write the generated scene next to the MCAP file."""
+    from tamp_planner.scenarios import make_scene
     from tamp_planner.scene import load_scene
-    from tamp_planner.tasks import make_scene
 
     if args.scene:
         load_scene(args.scene)  # raises SceneError / OSError with the reason
         return Path(args.scene).resolve()
     path = mcap.with_suffix(".scene.yaml")
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(make_scene(args.task, args.seed).to_yaml())
+    path.write_text(make_scene(args.scenario, args.seed).to_yaml())
     return path.resolve()
 
 
@@ -597,7 +598,7 @@ def run_record(args: argparse.Namespace, outcome: str, reason: str | None, watch
         total = float(values.get("elapsed_s", 0.0))
         planning = float(values.get("planning_time_s", 0.0))
         record = EpisodeResult(
-            task=args.task, planner=args.planner,
+            scenario=args.scenario, planner=args.planner,
             uncertainty_b=parse_uncertainty(args.uncertainty), seed=args.seed, success=False,
             failure=reason if outcome == "aborted" else (reason or outcome),
             n_actions=int(values.get("n_actions", 0)), action_speeds=[], total_time_s=total,
@@ -628,7 +629,7 @@ def report(args: argparse.Namespace, outcome: str, reason: str | None, watch: Wa
         print(f"bringup: error: the recording misses part of the run: {line}",
               file=sys.stderr)
     word = "SUCCESS" if record["success"] else f"FAILED ({record['failure']})"
-    print(f"{args.task} seed {args.seed}, {args.planner} on {args.robot}: {word}: "
+    print(f"{args.scenario} seed {args.seed}, {args.planner} on {args.robot}: {word}: "
           f"{record['n_actions']} actions, {record['total_time_s']:.2f} s "
           f"(the robot waited {record['planning_time_s']:.2f} s for the planner, "
           f"{100 * record['planning_time_s'] / max(record['total_time_s'], 1e-9):.0f}%; "

@@ -5,7 +5,7 @@ Script::
     python bringup_scripts/preview.py [--seed 1] [--out docs/push_low_high_seed1.gif]
         [--scale 0.75] [--every 2]
 
-It runs `tamp episode --task push-low --seed N --video ...` and the same for push-high
+It runs `tamp episode --scenario push-low --seed N --video ...` and the same for push-high
 in this process, then puts the two videos side by side at real-time pace: every
 `--every`-th frame (25 / every frames per second), each video's end held until the other
 one ends, scaled by `--scale`, on one shared palette.
@@ -33,7 +33,7 @@ def run_videos(seed: int, directory: Path) -> list[Path]:
     paths = []
     for task in TASKS:
         path = directory / f"{task}-{seed}.mp4"
-        code = main(["episode", "--task", task, "--seed", str(seed), "--video", str(path)])
+        code = main(["episode", "--scenario", task, "--seed", str(seed), "--video", str(path)])
         print(f"{task} seed {seed}: {'success' if code == 0 else 'failed'}", file=sys.stderr)
         paths.append(path)
     return paths

@@ -17,6 +17,8 @@ import json
 import sys
 from pathlib import Path
 
+from tamp_planner.episode import legacy
+
 
 def episodes(path: Path) -> list[dict]:
     """The JSON records among bringup's output lines."""
@@ -24,7 +26,7 @@ def episodes(path: Path) -> list[dict]:
     for line in path.read_text().splitlines():
         if line.startswith("{"):
             try:
-                out.append(json.loads(line))
+                out.append(legacy(json.loads(line)))
             except json.JSONDecodeError:
                 continue
     return out
@@ -52,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
               for proc in ("execution", "bringup") for key in ("rss_mb", "threads", "fds")}
     grown = {name: growth(vals, args.warmup) for name, vals in series.items()}
     holes = [r["seed"] for r in runs if r["recording"]]
-    lines = [f"# Batch of {len(runs)} episodes ({runs[0]['task']}, {runs[0]['planner']}, "
+    lines = [f"# Batch of {len(runs)} episodes ({runs[0]['scenario']}, {runs[0]['planner']}, "
              f"seeds {runs[0]['seed']}-{runs[-1]['seed']})", "",
              f"- success: {sum(r['success'] for r in runs)} of {len(runs)}",
              f"- recordings with a hole: {len(holes)} {holes or ''}",

@@ -14,7 +14,7 @@ import pytest
 
 from rostools import DOMAINS, Probe, Starter, ros_env
 from tamp_planner.config import PlannerConfig
-from tamp_planner.tasks import make_scene
+from tamp_planner.scenarios import make_scene
 from tamp_planner.world import World
 
 

@@ -10,7 +10,7 @@ import yaml
 
 from tamp_planner.cli import main
 
-FIELDS = {"task", "planner", "uncertainty_b", "seed", "success", "failure", "n_actions",
+FIELDS = {"scenario", "planner", "uncertainty_b", "seed", "success", "failure", "n_actions",
           "action_speeds", "total_time_s", "planning_time_s", "execution_time_s"}
 
 
@@ -20,7 +20,7 @@ def _tamp(*args: str) -> subprocess.CompletedProcess:
 
 
 def test_episode_json_is_one_line_with_the_fields_and_exit_0_on_success() -> None:
-    out = _tamp("episode", "--task", "push-low", "--planner", "tampc", "--uncertainty",
+    out = _tamp("episode", "--scenario", "push-low", "--planner", "tampc", "--uncertainty",
                 "medium", "--seed", "1", "--json")
     assert out.returncode == 0, out.stderr
     lines = out.stdout.strip().splitlines()
@@ -33,7 +33,7 @@ def test_episode_json_is_one_line_with_the_fields_and_exit_0_on_success() -> Non
 
 def test_episode_exit_1_on_failure(capsys) -> None:
     # slow MPC cannot finish within a 3 s limit
-    code = main(["episode", "--task", "push-low", "--planner", "mpc", "--seed", "2",
+    code = main(["episode", "--scenario", "push-low", "--planner", "mpc", "--seed", "2",
                  "--time-limit", "3"])
     text = capsys.readouterr().out
     assert code == 1
@@ -41,9 +41,9 @@ def test_episode_exit_1_on_failure(capsys) -> None:
 
 
 def test_bad_flags_exit_2_with_one_line() -> None:
-    for args in (["episode", "--task", "push-low", "--uncertainty", "lots"],
-                 ["episode", "--task", "push-sideways"],
-                 ["episode", "--task", "push-low", "--planner", "rrt"]):
+    for args in (["episode", "--scenario", "push-low", "--uncertainty", "lots"],
+                 ["episode", "--scenario", "push-sideways"],
+                 ["episode", "--scenario", "push-low", "--planner", "rrt"]):
         out = _tamp(*args)
         assert out.returncode == 2, args
         assert len(out.stderr.strip().splitlines()) == 1 and "error" in out.stderr
@@ -53,15 +53,25 @@ def test_bad_scene_file_exits_2_naming_the_field(tmp_path) -> None:
     path = tmp_path / "bad.yaml"
     path.write_text(yaml.safe_dump({"task": "push", "table": {"rects": []}, "goal": {},
                                     "objects": [], "gripper": {}}))
-    out = _tamp("episode", "--task", "push-low", "--scene", str(path))
+    out = _tamp("episode", "--scenario", "push-low", "--scene", str(path))
     assert out.returncode == 2
     assert "table.rects" in out.stderr and len(out.stderr.strip().splitlines()) == 1
-    missing = _tamp("episode", "--task", "push-low", "--scene", str(tmp_path / "nope.yaml"))
+    missing = _tamp("episode", "--scenario", "push-low", "--scene", str(tmp_path / "nope.yaml"))
     assert missing.returncode == 2 and "nope.yaml" in missing.stderr
 
 
 def test_scene_command_prints_loadable_yaml() -> None:
-    out = _tamp("scene", "--task", "push-high", "--seed", "3")
+    out = _tamp("scene", "--scenario", "push-high", "--seed", "3")
     assert out.returncode == 0
     d = yaml.safe_load(out.stdout)
     assert d["task"] == "push" and d["meta"]["seed"] == 3
+
+
+def test_the_old_flags_still_name_the_scenario() -> None:
+    """--task and --tasks, the flags' names before the generators were scenarios."""
+    assert _tamp("scene", "--task", "push-high", "--seed", "3").stdout == _tamp(
+        "scene", "--scenario", "push-high", "--seed", "3").stdout != ""
+    from tamp_planner.cli import _parser
+
+    assert _parser().parse_args(["sweep", "--tasks", "push-L", "--out", "x"]).scenarios == [
+        "push-L"]

@@ -12,8 +12,8 @@ from tamp_planner import grasp
 from tamp_planner.actions import get_action_sequences
 from tamp_planner.config import CostWeights, PlannerConfig
 from tamp_planner.episode import Executor, Observation, final_verdict, ready, run_episode
+from tamp_planner.scenarios import CLUTTER_OBJECTS, TARGET_MAX_HALF_WIDTH, make_scene
 from tamp_planner.scene import SceneError, scene_from_dict
-from tamp_planner.tasks import CLUTTER_OBJECTS, TARGET_MAX_HALF_WIDTH, make_scene
 from tamp_planner.world import World
 
 
@@ -136,7 +136,7 @@ def test_closing_on_the_target_holds_it_and_on_nothing_misses() -> None:
 def test_tampc_grasps_a_lone_target() -> None:
     r = run_episode(_lone_target_scene(), "tampc", 0.075, 0)
     assert r.success and r.failure is None, r
-    assert r.task == "clutter" and r.final_goal_distance_m < 0.05
+    assert r.scenario == "clutter" and r.final_goal_distance_m < 0.05
     assert r.execution_time_s > r.n_actions * (PlannerConfig().dt + PlannerConfig().t_rest)
 
 

@@ -34,7 +34,7 @@ SCRIPTS = {"tamp_planner": ["tamp", "tamp-planner-node"],  #: console scripts of
            "tamp_ur5_driver": ["tamp-ur5-driver"]}
 PYTHON = f"python{sys.version_info.major}.{sys.version_info.minor}"
 BUILD_TIMEOUT_S = 300.0
-TOOL_POSE, FRAME = "/ur5/tool_pose", "table"  #: the topic contract of README's table
+TOOL_POSE, FRAME = "/ur5/tool_pose", "table"  #: the topic contract of docs/ros.md's table
 
 
 def source_snapshot() -> dict[str, int]:
@@ -87,7 +87,7 @@ def scene_file(workspace, tmp_path: Path) -> Path:
     assert workspace["done"].returncode == 0, "colcon build failed"
     install: Path = workspace["install"]
     tamp = install / "tamp_planner" / "lib" / "tamp_planner" / "tamp"
-    done = subprocess.run(sourced(install, [str(tamp), "scene", "--task", "push-low",
+    done = subprocess.run(sourced(install, [str(tamp), "scene", "--scenario", "push-low",
                                             "--seed", "0"]),
                           capture_output=True, text=True, timeout=60)
     assert done.returncode == 0 and "objects" in done.stdout, done.stderr

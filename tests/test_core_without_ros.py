@@ -33,7 +33,7 @@ assert 'tamp_planner.task.clutter' in core and len(core) > 20, core
 # the node toolkit's parameter scheme is ROS-free too (the bridge's and driver's params use it)
 import tamp_planner.ros.params, tamp_sim_bridge.params, tamp_ur5_driver.params
 from tamp_planner.cli import main
-sys.exit(main(['scene', '--task', 'push-high', '--seed', '1']))
+sys.exit(main(['scene', '--scenario', 'push-high', '--seed', '1']))
 """
 
 #: Where a task's name may be compared: the task package, whose families say what the rest

@@ -6,7 +6,7 @@ driver's cases are in test_ur5_driver.py (they need its fakes); a full disk unde
 recorder is here too.
 
 Four cases run in the default suite; the rest are marked slow (`make test-slow`).
-`record_property` keeps each case's figures for the table in the README.
+`record_property` keeps each case's figures for the table in docs/ros.md.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 BRINGUP = [sys.executable, str(ROOT / "bringup_scripts" / "bringup.py")]
 #: push-high seed 1 (a tuning seed): about five actions, so there is a settling phase
 #: mid-run (a one-action push-low episode can end before any)
-RUN = ["--task", "push-high", "--seed", "1", "--planner", "tampc"]
+RUN = ["--scenario", "push-high", "--seed", "1", "--planner", "tampc"]
 DEFAULT = {("recorder", "push", "KILL"), ("bridge", "push", "TERM"),
            ("planner", "settle", "KILL"), ("planner", "push", "TERM")}
 CASES = [pytest.param(v, w, s, marks=() if (v, w, s) in DEFAULT else pytest.mark.slow,
@@ -106,7 +106,7 @@ def test_a_full_disk_under_the_recorder_stops_the_run_and_keeps_the_file(
         unshare[1:1] = ["--user", "--map-root-user"]
     script = (f'mount -t tmpfs -o size=400k tmpfs "{disk}" || exit 99; "$@"; code=$?; '
               f'cp "{mcap}" "{keep}/"; exit $code')
-    args = ["--task", "push-high", "--seed", "1", "--record", str(mcap), "--domain",
+    args = ["--scenario", "push-high", "--seed", "1", "--record", str(mcap), "--domain",
             bringup_domain(91)]
     done = subprocess.run([*unshare, "sh", "-c", script, "sh", *BRINGUP, *args],
                           capture_output=True, text=True, timeout=240, env=ros_env(91))

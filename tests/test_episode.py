@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from tamp_planner.config import PlannerConfig
-from tamp_planner.episode import dropped_objects, run_episode
-from tamp_planner.tasks import make_scene
+from tamp_planner.episode import MAX_SETTLE_S, dropped_objects, run_episode
+from tamp_planner.scenarios import make_scene
 from tamp_planner.world import World
 
 
@@ -15,8 +15,10 @@ def test_tampc_pushes_a_low_accuracy_object_home_in_a_few_fast_actions() -> None
     assert r.success and r.failure is None
     assert r.n_actions <= 3
     assert max(r.action_speeds) > 0.2
-    assert r.total_time_s == r.planning_time_s + r.execution_time_s
-    assert r.execution_time_s >= r.n_actions * (PlannerConfig().dt + PlannerConfig().t_rest)
+    # execution is the simulated actions: dt and t_rest each, and at most MAX_SETTLE_S more
+    per_action = PlannerConfig().dt + PlannerConfig().t_rest
+    assert r.n_actions * per_action <= r.execution_time_s <= r.n_actions * (
+        per_action + MAX_SETTLE_S)
     assert len(r.decision_times_s) == r.n_actions and r.final_goal_distance_m == 0.0
 
 

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from tamp_planner import tasks
+from tamp_planner import scenarios
 from tamp_planner.actions import (
     CLEARANCE,
     _rotate,
@@ -19,8 +19,8 @@ from tamp_planner.actions import (
     straight_line,
 )
 from tamp_planner.episode import run_episode
+from tamp_planner.scenarios import make_scene
 from tamp_planner.scene import scene_from_dict
-from tamp_planner.tasks import make_scene
 from tamp_planner.world import World
 
 NEW_TASKS = ("push-changing", "push-L")
@@ -179,7 +179,8 @@ def test_the_L_route_turns_the_corner_inside_the_safe_zone(seed: int) -> None:
     world = World(make_scene("push-L", seed))
     x0 = world.get_state()
     route = push_route(world, x0)
-    corner = np.array([0.0, tasks.TABLE_LENGTH / 2 - tasks.HIGH_WIDTH / 2])  # the arms' overlap
+    # the arms' overlap
+    corner = np.array([0.0, scenarios.TABLE_LENGTH / 2 - scenarios.HIGH_WIDTH / 2])
     assert len(route) == 3
     np.testing.assert_allclose(route[1], corner)
     np.testing.assert_allclose(route[-1], world.scene.goal.center)
@@ -199,7 +200,7 @@ def test_the_L_route_turns_the_corner_inside_the_safe_zone(seed: int) -> None:
 def test_a_target_in_sight_of_the_goal_is_pushed_straight() -> None:
     world = World(make_scene("push-L", 0))
     x0 = world.get_state()
-    corner = np.array([0.0, tasks.TABLE_LENGTH / 2 - tasks.HIGH_WIDTH / 2])
+    corner = np.array([0.0, scenarios.TABLE_LENGTH / 2 - scenarios.HIGH_WIDTH / 2])
     at_corner = world.with_poses(x0, objects=[[corner[0], corner[1], 0.0]],
                                  gripper=[-0.2, corner[1], -math.pi / 2])
     route = push_route(world, at_corner)

@@ -30,8 +30,8 @@ from hypothesis import strategies as st
 
 from rostools import ros_env
 from tamp_planner import cli
+from tamp_planner.scenarios import make_scene
 from tamp_planner.scene import Scene, SceneError, load_scene, scene_from_dict
-from tamp_planner.tasks import make_scene
 from tamp_ur5_driver.calibration import (
     Calibration,
     CalibrationError,
@@ -468,14 +468,14 @@ def test_tamp_flags_give_0_or_one_line_and_exit_2(tmp_path: Path, monkeypatch) -
 
 
 def test_tamp_negative_seed_is_one_line_and_exit_2() -> None:
-    for argv in (["scene", "--task", "push-low", "--seed", "-1"],
-                 ["episode", "--task", "push-low", "--seed", "-1", "--time-limit", "0"]):
+    for argv in (["scene", "--scenario", "push-low", "--seed", "-1"],
+                 ["episode", "--scenario", "push-low", "--seed", "-1", "--time-limit", "0"]):
         code, err = _run_tamp(argv)
         assert code == 2 and len(err.strip().splitlines()) == 1, (argv, err)
 
 
 def test_an_argument_with_a_newline_is_still_one_line(capsys) -> None:
-    code, err = _run_tamp(["scene", "--task", "push-low", "--seed", "1", "a\nb"])
+    code, err = _run_tamp(["scene", "--scenario", "push-low", "--seed", "1", "a\nb"])
     assert code == 2 and len(err.strip().splitlines()) == 1, err
     with pytest.raises(SystemExit):
         bringup.parse_args(["a\nb"])
@@ -499,7 +499,7 @@ def _bringup_flags() -> dict[str, list[str] | None]:
 
 BRINGUP_FLAGS = _bringup_flags()
 BRINGUP_VALUES = {
-    "--task": st.sampled_from(["push-low", "push-high", "clutter", "push-L", "bogus"]),
+    "--scenario": st.sampled_from(["push-low", "push-high", "clutter", "push-L", "bogus"]),
     "--seed": st.integers(-3, 40).map(str), "--domain": st.integers(-2, 104).map(str),
     "--uncertainty": LEVELS, "--real-time-factor": NUMBERS, "--timeout": NUMBERS,
     "--param": st.sampled_from(["dt=0.5", "physics.timestep=0.01", "=", "dt=", "=1", "dt",
@@ -585,7 +585,7 @@ def test_bad_scene_and_calibration_files_are_one_line_and_exit_2(tmp_path: Path)
     env = ros_env(95)
     started = []
     for name, path in files.items():
-        started.append((run([BIN / "tamp", "episode", "--task", "push-low", "--scene", path]),
+        started.append((run([BIN / "tamp", "episode", "--scenario", "push-low", "--scene", path]),
                          f"tamp episode --scene {name}", EXPECTED[name]))
         started.append((run([BIN / "tamp-planner-node", "--ros-args", "-p",
                              f"scene_file:={path}"], env=env),

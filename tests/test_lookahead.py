@@ -18,9 +18,9 @@ from tamp_planner.lookahead import (
     prediction_error,
 )
 from tamp_planner.planners import make_planner
+from tamp_planner.scenarios import make_scene
 from tamp_planner.streams import episode_streams
 from tamp_planner.task import config_of
-from tamp_planner.tasks import make_scene
 from tamp_planner.world import World
 
 

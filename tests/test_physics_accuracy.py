@@ -9,8 +9,8 @@ import pytest
 from tamp_planner.actions import get_action_sequences
 from tamp_planner.config import PhysicsConfig
 from tamp_planner.rollout import Rollouts
+from tamp_planner.scenarios import make_scene
 from tamp_planner.task import config_of
-from tamp_planner.tasks import make_scene
 from tamp_planner.world import World
 
 REFERENCE_STEP = 0.001  #: s

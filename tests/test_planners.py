@@ -10,8 +10,8 @@ import pytest
 from tamp_planner.config import PlannerConfig
 from tamp_planner.episode import Executor, run_episode
 from tamp_planner.planners import make_planner
+from tamp_planner.scenarios import make_scene
 from tamp_planner.task import config_of
-from tamp_planner.tasks import make_scene
 from tamp_planner.world import World
 
 

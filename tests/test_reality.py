@@ -9,9 +9,9 @@ import pytest
 
 from tamp_planner.episode import Executor, run_episode
 from tamp_planner.reality import PRESETS, Reality, RealityError, draw, load_reality
+from tamp_planner.scenarios import make_scene
 from tamp_planner.streams import episode_streams
 from tamp_planner.task import config_of
-from tamp_planner.tasks import make_scene
 
 
 def test_presets_and_files_load_and_bad_fields_are_named(tmp_path) -> None:

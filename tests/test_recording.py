@@ -35,7 +35,7 @@ def _bringup(tmp_path: Path, seed: int, domain: int, episodes: int = 1,
              extra: tuple[str, ...] = ()) -> list[tuple[dict, Path]]:
     """One bringup of push-low from seed: [(record, mcap)] for each of its episodes."""
     mcap = tmp_path / f"push-low-{seed}.mcap"
-    done = subprocess.run(BRINGUP + ["--task", "push-low", "--seed", str(seed), "--record",
+    done = subprocess.run(BRINGUP + ["--scenario", "push-low", "--seed", str(seed), "--record",
                                      str(mcap), "--domain", bringup_domain(domain), "--json",
                                      "--episodes", str(episodes), *extra],
                           capture_output=True, text=True, timeout=180 * episodes,

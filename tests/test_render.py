@@ -7,12 +7,12 @@ from PIL import Image
 
 from tamp_planner.cli import main
 from tamp_planner.render import HEIGHT, WIDTH, Snapshots
-from tamp_planner.tasks import make_scene
+from tamp_planner.scenarios import make_scene
 from tamp_planner.world import World
 
 
 def test_episode_render_writes_captioned_snapshots_and_a_strip(tmp_path, capsys) -> None:
-    code = main(["episode", "--task", "push-high", "--seed", "1", "--render", str(tmp_path)])
+    code = main(["episode", "--scenario", "push-high", "--seed", "1", "--render", str(tmp_path)])
     assert code == 0
     names = sorted(p.name for p in tmp_path.glob("*.png"))
     assert "initial.png" in names and "final.png" in names and "strip.png" in names

@@ -1,4 +1,4 @@
-"""`tamp report`: a kept study's tables come from its files, and the README pastes them."""
+"""`tamp report`: a kept study's tables come from its files, and the docs paste them."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _record(seed: int, success: bool, total: float, **kw: object) -> dict:
-    r = {"task": "push-high", "planner": "tampc", "level": "medium", "uncertainty_b": 0.075,
+    r = {"scenario": "push-high", "planner": "tampc", "level": "medium", "uncertainty_b": 0.075,
          "seed": seed, "seeds": "evaluation", "success": success, "n_actions": 2,
          "action_speeds": [0.2, 0.1], "total_time_s": total, "planning_time_s": 0.5,
          "execution_time_s": total - 0.5, "decision_times_s": [0.4, 0.1],
@@ -94,10 +94,15 @@ def test_an_empty_directory_is_a_clear_error(tmp_path: Path, capsys) -> None:
     assert "not a directory" in capsys.readouterr().err
 
 
-def test_the_readme_tables_are_the_report_of_the_committed_results() -> None:
-    readme = (ROOT / "README.md").read_text()
-    blocks = re.findall(r"<!-- tamp report (\S+) -->\n(.*?)<!-- end report -->", readme,
-                        re.S)
-    assert {name for name, _ in blocks} >= {"results/study"}
-    for name, block in blocks:
-        assert block.strip() == report(ROOT / name).strip(), f"README's {name} is stale"
+def test_the_docs_tables_are_the_report_of_the_committed_results() -> None:
+    """Every `tamp report` block of the README and of docs/ equals the report of its files."""
+    seen = set()
+    for page in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
+        blocks = re.findall(r"<!-- tamp report (\S+)((?: --level \S+)?) -->\n(.*?)"
+                            r"<!-- end report -->", page.read_text(), re.S)
+        for name, options, block in blocks:
+            level = options.split()[-1] if options else None
+            assert block.strip() == report(ROOT / name, level=level).strip(), (
+                f"{page.name}'s {name}{options} is stale")
+            seen.add((page.name, name))
+    assert ("README.md", "results/study") in seen and ("results.md", "results/study") in seen

@@ -8,8 +8,8 @@ import numpy as np
 from tamp_planner.actions import straight_line
 from tamp_planner.config import PlannerConfig
 from tamp_planner.rollout import Rollouts, noise_dofs, noise_force_scale, velocity_noise_force
+from tamp_planner.scenarios import make_scene
 from tamp_planner.task import config_of
-from tamp_planner.tasks import make_scene
 from tamp_planner.world import World
 
 

@@ -27,7 +27,7 @@ from sensor_msgs.msg import JointState
 from rostools import START_TIMEOUT_S, Probe, Starter, bringup_domain, ros_domain, ros_env
 from tamp_planner.episode import run_episode
 from tamp_planner.ros import interface
-from tamp_planner.tasks import make_scene
+from tamp_planner.scenarios import make_scene
 from tamp_planner.topics import status_values
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -62,7 +62,7 @@ def _wait(predicate, what: str, timeout_s: float = START_TIMEOUT_S) -> None:
 
 def test_full_episode_over_ros_succeeds_and_is_recorded(tmp_path: Path) -> None:
     mcap = tmp_path / "run.mcap"
-    done = subprocess.run(BRINGUP + ["--robot", "sim", "--task", "push-low", "--seed", "3",
+    done = subprocess.run(BRINGUP + ["--robot", "sim", "--scenario", "push-low", "--seed", "3",
                                      "--record", str(mcap), "--domain", bringup_domain(60),
                                      "--json"],
                           capture_output=True, text=True, timeout=240, env=ros_env(60))
@@ -74,7 +74,7 @@ def test_full_episode_over_ros_succeeds_and_is_recorded(tmp_path: Path) -> None:
     # one loop: the in-process episode of the same scene and seed reports the same fields
     local = run_episode(make_scene("push-low", 3), "tampc", 0.075, 3).to_dict()
     assert set(summary) == set(local) | {"robot", "mcap", "wall_time_s", "recording"}
-    for key in ("task", "planner", "uncertainty_b", "seed", "scene"):
+    for key in ("scenario", "planner", "uncertainty_b", "seed", "scene"):
         assert summary[key] == local[key], key
     for key, value in local.items():
         assert type(summary[key]) is type(value) or value is None, key
@@ -111,7 +111,7 @@ def test_bringup_three_times_faster_than_real_time_is_whole_and_calibrates(
     commands of sim time (the recording check passes: exit 0, not 4), and `tamp calibrate`
     reads the actions in sim time."""
     mcap = tmp_path / "run.mcap"
-    done = subprocess.run(BRINGUP + ["--robot", "sim", "--task", "push-high", "--seed", "5",
+    done = subprocess.run(BRINGUP + ["--robot", "sim", "--scenario", "push-high", "--seed", "5",
                                      "--real-time-factor", "3", "--record", str(mcap),
                                      "--domain", bringup_domain(61), "--json"],
                           capture_output=True, text=True, timeout=240, env=ros_env(61))
@@ -293,7 +293,7 @@ def test_bringup_rejects_a_bad_scene_file(tmp_path: Path) -> None:
 
 def test_bringup_stops_cleanly_on_sigint(tmp_path: Path) -> None:
     mcap = tmp_path / "int.mcap"
-    proc = subprocess.Popen(BRINGUP + ["--task", "push-high", "--seed", "2", "--planner", "mpc",
+    proc = subprocess.Popen(BRINGUP + ["--scenario", "push-high", "--seed", "2", "--planner", "mpc",
                                        "--record", str(mcap), "--domain", bringup_domain(66)],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             env=ros_env(66))
@@ -317,7 +317,7 @@ def test_a_planner_node_decides_against_a_replayed_recording(tmp_path: Path, pro
                                                              probe_on) -> None:
     """Debugging against a log: replay a recorded run's poses into a fresh planner node."""
     mcap = tmp_path / "run.mcap"
-    done = subprocess.run(BRINGUP + ["--task", "push-low", "--seed", "3", "--record", str(mcap),
+    done = subprocess.run(BRINGUP + ["--scenario", "push-low", "--seed", "3", "--record", str(mcap),
                                      "--domain", bringup_domain(67), "--json"],
                           capture_output=True, text=True, timeout=240, env=ros_env(67))
     assert done.returncode == 0, done.stdout + done.stderr
@@ -348,7 +348,8 @@ def test_clutter_grasp_over_ros_closes_the_fingers_on_the_target(tmp_path: Path)
     path = tmp_path / "lone.yaml"
     path.write_text(lone.to_yaml())
     mcap = tmp_path / "grasp.mcap"
-    done = subprocess.run(BRINGUP + ["--robot", "sim", "--scene", str(path), "--task", "clutter",
+    done = subprocess.run(BRINGUP + ["--robot", "sim", "--scene", str(path),
+                                     "--scenario", "clutter",
                                      "--record", str(mcap), "--domain", bringup_domain(69),
                                      "--json"],
                           capture_output=True, text=True, timeout=240, env=ros_env(69))

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 import yaml
 
-from tamp_planner import tasks
+from tamp_planner import scenarios
+from tamp_planner.scenarios import make_scene
 from tamp_planner.scene import SceneError, load_scene, scene_from_dict
-from tamp_planner.tasks import make_scene
 
 
 @pytest.mark.parametrize("task", ["push-low", "push-high"])
@@ -19,14 +19,14 @@ def test_generated_objects_follow_the_footnote_ranges(task: str) -> None:
         (obj,) = scene.objects
         shapes.add(obj.shape)
         assert obj.target
-        assert tasks.MASS[0] <= obj.mass <= tasks.MASS[1]
-        assert tasks.FRICTION[0] <= obj.friction <= tasks.FRICTION[1]
+        assert scenarios.MASS[0] <= obj.mass <= scenarios.MASS[1]
+        assert scenarios.FRICTION[0] <= obj.friction <= scenarios.FRICTION[1]
         if obj.shape == "box":
-            assert all(tasks.BOX_XY[0] <= s <= tasks.BOX_XY[1] for s in obj.size[:2])
-            assert tasks.BOX_Z[0] <= obj.size[2] <= tasks.BOX_Z[1]
+            assert all(scenarios.BOX_XY[0] <= s <= scenarios.BOX_XY[1] for s in obj.size[:2])
+            assert scenarios.BOX_Z[0] <= obj.size[2] <= scenarios.BOX_Z[1]
         else:
-            assert tasks.CYL_R[0] <= obj.size[0] <= tasks.CYL_R[1]
-            assert tasks.CYL_Z[0] <= obj.size[1] <= tasks.CYL_Z[1]
+            assert scenarios.CYL_R[0] <= obj.size[0] <= scenarios.CYL_R[1]
+            assert scenarios.CYL_Z[0] <= obj.size[1] <= scenarios.CYL_Z[1]
         # around 0.1 m from the lower edge of the 0.6 m table, on its centre axis
         assert abs(obj.pose[1] - (-0.2)) < 0.05 and abs(obj.pose[0]) < 0.05
         # the gripper starts behind the object, not inside it

@@ -12,7 +12,7 @@ from builtin_interfaces.msg import Time
 from visualization_msgs.msg import Marker
 
 from tamp_planner.ros.scene_markers import scene_markers
-from tamp_planner.tasks import make_scene
+from tamp_planner.scenarios import make_scene
 from tamp_planner.world import _TARGET_RGBA, World
 
 SCENES = [("push-high", 0), ("push-L", 0), ("clutter", 1)]

@@ -39,8 +39,8 @@ from tamp_planner.ros.interface import (
     body_topic,
     twist_msg,
 )
+from tamp_planner.scenarios import make_scene
 from tamp_planner.scene import Scene
-from tamp_planner.tasks import make_scene
 from tamp_sim_bridge.params import ParamError, parse_params
 from tamp_sim_bridge.sim import DelayLine, Limits, Pacer, Ticker, clamp_twist, workspace_limit
 

@@ -23,7 +23,7 @@ if str(REPO) not in sys.path:
 from bringup_scripts import mcap_profile, snapshots  # noqa: E402
 from tamp_planner.episode import run_episode  # noqa: E402
 from tamp_planner.render import HEIGHT, Snapshots  # noqa: E402
-from tamp_planner.tasks import make_scene  # noqa: E402
+from tamp_planner.scenarios import make_scene  # noqa: E402
 from tamp_planner.world import World  # noqa: E402
 
 T0 = 1_700_000_000_000_000_000  #: log time (ns) of the recording's start

@@ -13,7 +13,7 @@ from tamp_planner.cli import main
 
 
 def test_sweep_writes_results_and_resumes_without_repeating(tmp_path, capsys) -> None:
-    args = ["sweep", "--tasks", "push-low", "--planners", "tampc", "--levels", "none",
+    args = ["sweep", "--scenarios", "push-low", "--planners", "tampc", "--levels", "none",
             "--scenes", "2", "--out", str(tmp_path)]
     assert main(args) == 0
     table = capsys.readouterr().out
@@ -27,13 +27,13 @@ def test_sweep_writes_results_and_resumes_without_repeating(tmp_path, capsys) ->
         f.write('{"task": "push-lo')
     assert main(args) == 0
     assert len(study.load_results(tmp_path / "results.jsonl")) == 2
-    assert (tmp_path / "summary.csv").read_text().startswith("task,planner,level")
+    assert (tmp_path / "summary.csv").read_text().startswith("scenario,planner,level")
     for name in ("success_rate.png", "total_time.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_plot_redraws_from_results_and_rejects_an_empty_dir(tmp_path, capsys) -> None:
-    assert main(["sweep", "--tasks", "push-low", "--planners", "tampc", "--levels", "none",
+    assert main(["sweep", "--scenarios", "push-low", "--planners", "tampc", "--levels", "none",
                  "--scenes", "1", "--out", str(tmp_path)]) == 0
     (tmp_path / "total_time.png").unlink()
     capsys.readouterr()
@@ -44,7 +44,7 @@ def test_plot_redraws_from_results_and_rejects_an_empty_dir(tmp_path, capsys) ->
 
 
 def test_summary_statistics() -> None:
-    records = [{"task": "t", "planner": "p", "level": "low", "uncertainty_b": 0.05,
+    records = [{"scenario": "t", "planner": "p", "level": "low", "uncertainty_b": 0.05,
                 "success": s, "total_time_s": t, "n_actions": 2, "action_speeds": [0.1, 0.3],
                 "planning_time_s": 1.0, "execution_time_s": t - 1.0}
                for s, t in ((True, 2.0), (False, 4.0), (True, 6.0))]
@@ -64,7 +64,7 @@ def test_config_hash_changes_with_any_setting() -> None:
 
 def test_bad_sweep_flags_exit_2(capsys) -> None:
     with pytest.raises(SystemExit) as err:
-        main(["sweep", "--tasks", "push-nowhere", "--out", "x"])
+        main(["sweep", "--scenarios", "push-nowhere", "--out", "x"])
     assert err.value.code == 2
     with pytest.raises(SystemExit) as err:
         main(["sweep", "--levels", "medium,extreme", "--out", "x"])
@@ -74,7 +74,7 @@ def test_bad_sweep_flags_exit_2(capsys) -> None:
 def test_adaptivity_compares_the_first_and_last_third_of_the_actions() -> None:
     assert study.thirds([0.3, 0.3, 0.2, 0.1, 0.05, 0.05]) == pytest.approx((0.3, 0.05))
     assert study.thirds([0.4, 0.1, 0.1, 0.1]) == pytest.approx((0.25, 0.1))  # thirds round up
-    rec = {"task": "clutter", "planner": "tampc", "level": "medium", "uncertainty_b": 0.075,
+    rec = {"scenario": "clutter", "planner": "tampc", "level": "medium", "uncertainty_b": 0.075,
            "success": True, "total_time_s": 9.0, "n_actions": 3, "planning_time_s": 5.0,
            "execution_time_s": 4.0}
     rows = study.summarize([{**rec, "action_speeds": [0.2, 0.1, 0.05]},

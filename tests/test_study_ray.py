@@ -11,10 +11,10 @@ from tamp_planner import study
 from tamp_planner.cli import main
 
 # push-high at low noise: four actions per episode, so the snapshots have middle frames
-SWEEP = ["sweep", "--tasks", "push-high", "--planners", "tampc", "--levels", "low",
+SWEEP = ["sweep", "--scenarios", "push-high", "--planners", "tampc", "--levels", "low",
          "--scenes", "2", "--first-seed", "0", "--snapshots", "1"]
 # times differ, and so does config_hash: it covers nthread (cores here, --ray-cpus on Ray)
-SAME = ("task", "planner", "level", "scene_seed", "uncertainty_b", "success", "failure",
+SAME = ("scenario", "planner", "level", "scene_seed", "uncertainty_b", "success", "failure",
         "n_actions", "action_speeds", "final_goal_distance_m")
 
 

@@ -10,7 +10,7 @@ from tamp_planner.render import WIDTH
 
 
 def test_pool_sweep_renders_the_first_seeds_of_each_cell(tmp_path) -> None:
-    args = ["sweep", "--tasks", "push-low", "--planners", "tampc", "--levels", "none,low",
+    args = ["sweep", "--scenarios", "push-low", "--planners", "tampc", "--levels", "none,low",
             "--scenes", "3", "--first-seed", "4", "--snapshots", "2", "--workers", "2",
             "--out", str(tmp_path)]
     assert main(args) == 0

@@ -53,8 +53,8 @@ from tamp_planner.ros.interface import (
     twist_msg,
 )
 from tamp_planner.ros.priority import raise_priority
+from tamp_planner.scenarios import make_scene
 from tamp_planner.scene import Scene
-from tamp_planner.tasks import make_scene
 from tamp_ur5_driver.calibration import (
     CalibrationError,
     RobotCalibration,
@@ -698,7 +698,7 @@ def test_bringup_ur5_runs_the_planner_against_the_fakes(tmp_path, files, cell, p
     proc = subprocess.Popen(BRINGUP + [
         "--robot", "ur5", "--robot-ip", HOST, "--mocap-server", HOST,
         "--calibration", str(files["calibration"]), "--scene", str(files["scene"]),
-        "--task", "push-low", "--planner", "tampc", "--domain", bringup_domain(28),
+        "--scenario", "push-low", "--planner", "tampc", "--domain", bringup_domain(28),
         "--record", str(mcap), "--timeout", "50", "--json"], env=ros_env(28),
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     t0 = time.monotonic()
@@ -753,7 +753,7 @@ def test_bringup_ur5_driver_killed_mid_run(tmp_path, files, cell, physics, when,
     proc = subprocess.Popen(BRINGUP + [
         "--robot", "ur5", "--robot-ip", HOST, "--mocap-server", HOST,
         "--calibration", str(files["calibration"]), "--scene", str(files["scene"]),
-        "--task", "push-low", "--planner", "tampc", "--domain", bringup_domain(30),
+        "--scenario", "push-low", "--planner", "tampc", "--domain", bringup_domain(30),
         "--record", str(mcap), "--timeout", "50"], env=ros_env(30),
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     samples: list[tuple[float, float]] = []

@@ -27,7 +27,7 @@ from tamp_planner.render import (
     episode_timeline,
     frame_times,
 )
-from tamp_planner.tasks import make_scene
+from tamp_planner.scenarios import make_scene
 from tamp_planner.world import World
 
 REPO = Path(__file__).resolve().parents[1]
@@ -74,7 +74,8 @@ def test_timeline_pauses_for_each_decision_and_captions_the_action() -> None:
 
 def test_tamp_episode_video_has_one_frame_per_25th_of_the_episode(tmp_path, capsys) -> None:
     path = tmp_path / "push-low.mp4"
-    code = main(["episode", "--task", "push-low", "--seed", "0", "--json", "--video", str(path)])
+    code = main(["episode", "--scenario", "push-low", "--seed", "0", "--json", "--video",
+                 str(path)])
     out, err = capsys.readouterr()
     assert code == 0 and f"video: {path}" in err
     result = json.loads(out.strip().splitlines()[-1])
@@ -93,7 +94,7 @@ def test_tamp_episode_video_has_one_frame_per_25th_of_the_episode(tmp_path, caps
 
 
 def test_a_bad_video_name_exits_2_before_the_episode(tmp_path, capsys) -> None:
-    code = main(["episode", "--task", "push-low", "--video", str(tmp_path / "x.gif")])
+    code = main(["episode", "--scenario", "push-low", "--video", str(tmp_path / "x.gif")])
     assert code == 2 and ".mp4" in capsys.readouterr().err
     (tmp_path / "run.mcap").write_bytes(b"")
     for flags, reason in (["--video", str(tmp_path / "x.avi")], ".mp4"), ([], "--out"):

@@ -1,5 +1,5 @@
 #!/bin/bash
-# The calibration experiments of the README ("A cell the planner does not know"), resumable:
+# The calibration experiments of docs/calibration.md, resumable:
 # each bringup run is skipped when its record is there. MCAP recordings stay in runs/ (not
 # committed: 1-2 MB each); their records, the calibrations and plots are committed here.
 #   1. recovering a known b: the exact reality with a true b of 0.05, then 0.1, while the
@@ -16,7 +16,7 @@ runs() {  # runs NAME REALITY SEED...
   mkdir -p runs/calibration/$name
   for s in "$@"; do
     grep -q "\"seed\": $s," $OUT/$name.jsonl 2>/dev/null && continue
-    $PY bringup_scripts/bringup.py --task push-high --seed $s --reality $reality \
+    $PY bringup_scripts/bringup.py --scenario push-high --seed $s --reality $reality \
       --record runs/calibration/$name/push-high-$s.mcap --json | tail -1 >> $OUT/$name.jsonl \
       || true  # a failed run is recorded too (its record says why)
   done
@@ -30,6 +30,6 @@ for name in true_b005 true_b010 lab; do
 done
 . results/sweeplib.sh
 resume $OUT/closing_the_loop
-.venv/bin/tamp sweep --tasks push-high --planners tampc --realities lab --scenes 20 \
+.venv/bin/tamp sweep --scenarios push-high --planners tampc --realities lab --scenes 20 \
   --levels $OUT/lab.json,none,high --out $OUT/closing_the_loop
 keep $OUT/closing_the_loop

@@ -8,6 +8,6 @@ D=results/fig8
 resume $D
 bench $D tampc/push-high/first,uampc/push-high/first,mpc/push-high/first,tampc/clutter/first
 start_load_log $D
-$T sweep --tasks push-changing,push-L,clutter --planners tampc,uampc,mpc --levels medium \
+$T sweep --scenarios push-changing,push-L,clutter --planners tampc,uampc,mpc --levels medium \
   --scenes "${SCENES:-30}" --first-seed 100000 --workers 2 --out $D
 keep $D

@@ -8,8 +8,8 @@ set -e
 cd "$(dirname "$0")/../.."
 T=.venv/bin/tamp
 TASKS=push-high,push-changing,push-L,clutter
-$T sweep --tasks $TASKS --planners tampc --levels medium --scenes 30 --first-seed 100000 \
+$T sweep --scenarios $TASKS --planners tampc --levels medium --scenes 30 --first-seed 100000 \
   --workers 1 --out results/lookahead/on
-$T sweep --tasks $TASKS --planners tampc --levels medium --scenes 30 --first-seed 100000 \
+$T sweep --scenarios $TASKS --planners tampc --levels medium --scenes 30 --first-seed 100000 \
   --workers 2 --set lookahead=false --set q_halving=false --out results/lookahead/off
 git rev-parse HEAD > results/lookahead/commit.txt

@@ -7,17 +7,17 @@ cores: the wait the same work would have cost on the on-run's machine."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from tamp_planner.study import _wilson95 as wilson
+from tamp_planner.study import parse_records
 
 HERE = Path(__file__).parent
 TASKS = ("push-high", "push-changing", "push-L", "clutter")
 
 
 def load(name: str) -> list[dict]:
-    return [json.loads(line) for line in (HERE / name / "results.jsonl").read_text().splitlines()]
+    return parse_records((HERE / name / "results.jsonl").read_text())
 
 
 def main() -> None:
@@ -25,10 +25,10 @@ def main() -> None:
     lines = ["| task | pipeline | success (95% CI) | total s | robot waits s | waiting | "
              "planning work s | steps/decision (median) | repairs |", "|" + "---|" * 9]
     for task in TASKS:
-        a = [r for r in on if r["task"] == task]
+        a = [r for r in on if r["scenario"] == task]
         rate = (sum(sum(r["decision_steps"]) for r in a)
                 / sum(r["planning_compute_s"] for r in a))  # steps/s, both cores
-        for name, rs in (("on", a), ("off", [r for r in off if r["task"] == task])):
+        for name, rs in (("on", a), ("off", [r for r in off if r["scenario"] == task])):
             n, k = len(rs), sum(r["success"] for r in rs)
             lo, hi = wilson(k, n)
             wait = sum(r["planning_time_s"] for r in rs) / n

@@ -3,6 +3,6 @@
 # a deterministic planner in a deterministic world, evaluation seeds 100000-100019.
 set -e
 cd "$(dirname "$0")/../.."
-.venv/bin/tamp sweep --tasks push-high --planners mpc --levels none --scenes 20 \
+.venv/bin/tamp sweep --scenarios push-high --planners mpc --levels none --scenes 20 \
   --first-seed 100000 --workers 2 --out results/mpc_fair
 git rev-parse HEAD > results/mpc_fair/commit.txt

@@ -9,6 +9,6 @@ D=${OUT:-results/robustness}
 resume $D
 bench $D tampc/push-low/first,tampc/push-high/first,uampc/push-high/first,mpc/push-high/first
 start_load_log $D
-$T sweep --tasks push-low,push-high --planners tampc,uampc,mpc --levels medium \
+$T sweep --scenarios push-low,push-high --planners tampc,uampc,mpc --levels medium \
   --realities exact,mild,lab --scenes "${SCENES:-20}" --first-seed 100000 --workers "${WORKERS:-2}" --out $D
 keep $D

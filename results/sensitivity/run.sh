@@ -12,7 +12,7 @@ run() {  # run NAME SETTING=VALUE...
   local out=$D/$1; shift
   resume "$out"
   local sets=(); for s in "$@"; do sets+=(--set "$s"); done
-  $T sweep --tasks push-low,push-high --planners tampc --levels medium \
+  $T sweep --scenarios push-low,push-high --planners tampc --levels medium \
     --scenes "${SCENES:-30}" --first-seed 100000 --workers 2 "${sets[@]}" --out "$out"
   keep "$out"
 }

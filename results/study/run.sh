@@ -10,6 +10,6 @@ D=results/study
 resume $D
 bench $D tampc/push-low/first,tampc/push-high/first,uampc/push-high/first,mpc/push-high/first
 start_load_log $D
-$T sweep --tasks push-low,push-high --planners tampc,uampc,mpc --levels none,low,medium,high \
+$T sweep --scenarios push-low,push-high --planners tampc,uampc,mpc --levels none,low,medium,high \
   --scenes "${SCENES:-200}" --first-seed 100000 --workers 2 --out $D
 keep $D

@@ -12,7 +12,7 @@ simulated and the steps per second it achieved. Alongside, on the same model:
   1 thread      the same decision (same seed, so the same work) on one thread;
   serial loop   a Python `mj_step` loop over a sample of the decision's rows (the naive way).
 
-An episode workload (`episode/<planner>/<task>`) runs a whole in-process episode twice,
+An episode workload (`episode/<planner>/<scenario>`) runs a whole in-process episode twice,
 with the next decision prepared during each action (`tamp_planner.lookahead`) and with
 every decision made from scratch: how much of its total time the robot waits for the
 planner (planning_time_s / total_time_s), the planning work, and the physics steps per
@@ -45,8 +45,8 @@ import numpy as np
 from .config import PlannerConfig
 from .planners import Decision, make_planner
 from .rollout import Rollouts
+from .scenarios import make_scene
 from .task import config_of
-from .tasks import make_scene
 from .world import World
 
 
@@ -55,7 +55,7 @@ class Workload:
     """A planner's decision on a seeded scene; `warm` times the second decision."""
 
     planner: str
-    task: str
+    scenario: str
     warm: bool = False
     b: float = 0.075
     seed: int = 1
@@ -63,7 +63,7 @@ class Workload:
     @property
     def name(self) -> str:
         """e.g. tampc/push-low/first."""
-        return f"{self.planner}/{self.task}/{'warm' if self.warm else 'first'}"
+        return f"{self.planner}/{self.scenario}/{'warm' if self.warm else 'first'}"
 
 
 WORKLOADS = (
@@ -79,14 +79,14 @@ class EpisodeWorkload:
     """A whole seeded in-process episode, with and without the lookahead."""
 
     planner: str
-    task: str
+    scenario: str
     b: float = 0.075
     seed: int = 1
 
     @property
     def name(self) -> str:
         """e.g. episode/tampc/push-high."""
-        return f"episode/{self.planner}/{self.task}"
+        return f"episode/{self.planner}/{self.scenario}"
 
 
 EPISODE_WORKLOADS = (EpisodeWorkload("tampc", "push-high"),
@@ -102,7 +102,7 @@ def run_episode_workload(w: EpisodeWorkload) -> dict:
 
     out = {}
     for mode, on in (("lookahead", True), ("scratch", False)):
-        scene = make_scene(w.task, w.seed)
+        scene = make_scene(w.scenario, w.seed)
         cfg = config_of(scene, nthread=os.cpu_count() or 1, lookahead=on)
         r = run_episode(scene, w.planner, w.b, w.seed, cfg)
         out[mode] = {
@@ -165,7 +165,7 @@ def paired_runs(w: Workload, cfg: PlannerConfig, repeats: int, tries: int = 3) -
     """Per repeat r (seed r), each the least of `tries` interleaved readings: the
     every-core decision time, its bare replay time and the 1-thread decision time (s);
     plus every every-core decision time, the steps, the calls made and the world."""
-    world = World(make_scene(w.task, w.seed), cfg.physics)
+    world = World(make_scene(w.scenario, w.seed), cfg.physics)
     full, one = _Decider(w, world, cfg), _Decider(w, world, cfg.replace(nthread=1))
     bare = BareReplay(world, cfg.nthread)
     full.decide(0)  # warm up the threads and caches
@@ -220,7 +220,7 @@ def run_workload(w: Workload, repeats: int, cfg: PlannerConfig | None = None,
     over all repeats x tries; `paired` holds the per-repeat least times (s) and steps the
     ratios are taken over."""
     nthread = os.cpu_count() or 1
-    cfg = (cfg or config_of(make_scene(w.task, w.seed))).replace(nthread=nthread)
+    cfg = (cfg or config_of(make_scene(w.scenario, w.seed))).replace(nthread=nthread)
     runs = paired_runs(w, cfg, repeats, tries)
     every = np.array(runs["every_decision_s"])
     t, bare = np.array(runs["decision_s"]), np.array(runs["bare_s"])

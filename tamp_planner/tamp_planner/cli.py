@@ -1,8 +1,8 @@
 """`tamp`: the command line of the planning core.
 
-    tamp scene --task push-high --seed 3            # print a generated scene as YAML
-    tamp episode --task push-low --planner tampc --uncertainty medium --seed 1 [--json]
-    tamp sweep --tasks push-low,push-high --planners tampc,uampc,mpc --levels medium \
+    tamp scene --scenario push-high --seed 3        # print a generated scene as YAML
+    tamp episode --scenario push-low --planner tampc --uncertainty medium --seed 1 [--json]
+    tamp sweep --scenarios push-low,push-high --planners tampc,uampc,mpc --levels medium \
                --scenes 10 --out runs/study    # resumable; prints a Markdown summary
                [--workers N | --ray local|auto|HOST:PORT [--ray-cpus N]] [--snapshots K]
     tamp plot DIR                                  # redraw success_rate.png, total_time.png
@@ -23,10 +23,10 @@ from pathlib import Path
 from .config import TIME_LIMIT_S, UNCERTAINTY_LEVELS, parse_uncertainty
 from .episode import EpisodeResult, run_episode
 from .planners import PLANNERS
+from .scenarios import SCENARIOS, make_scene
 from .scene import Scene, SceneError, load_scene
 from .seeds import EVALUATION_FIRST
 from .task import config_of
-from .tasks import GENERATORS, make_scene
 
 
 class _Parser(argparse.ArgumentParser):
@@ -84,10 +84,12 @@ def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="tamp", description="Task-adaptive pushing: planning core commands.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     sc = sub.add_parser("scene", help="print a generated scene as YAML")
-    sc.add_argument("--task", required=True, choices=sorted(GENERATORS))
+    sc.add_argument("--scenario", "--task", dest="scenario", required=True,
+                    choices=sorted(SCENARIOS), help="the scene generator (--task: its old name)")
     sc.add_argument("--seed", type=_seed, required=True)
     ep = sub.add_parser("episode", help="run one closed-loop episode in-process")
-    ep.add_argument("--task", required=True, choices=sorted(GENERATORS))
+    ep.add_argument("--scenario", "--task", dest="scenario", required=True,
+                    choices=sorted(SCENARIOS), help="the scene generator (--task: its old name)")
     ep.add_argument("--planner", default="tampc", choices=PLANNERS)
     ep.add_argument("--uncertainty", type=_uncertainty, default=UNCERTAINTY_LEVELS["medium"],
                     metavar="none|low|medium|high|B",
@@ -109,7 +111,8 @@ def _parser() -> argparse.ArgumentParser:
     ep.add_argument("--video", metavar="FILE.mp4",
                     help="write the episode as an MP4 at real-time pace (rendered afterwards)")
     sw = sub.add_parser("sweep", help="run a grid of seeded episodes (resumable)")
-    sw.add_argument("--tasks", default="push-low,push-high", type=_names(GENERATORS))
+    sw.add_argument("--scenarios", "--tasks", dest="scenarios", default="push-low,push-high",
+                    type=_names(SCENARIOS), help="scene generators (--tasks: its old name)")
     sw.add_argument("--planners", default=",".join(PLANNERS), type=_names(PLANNERS))
     sw.add_argument("--levels", default="none,low,medium,high", type=_levels)
     sw.add_argument("--scenes", type=int, default=20,
@@ -155,6 +158,8 @@ def _parser() -> argparse.ArgumentParser:
     rp.add_argument("dir", metavar="DIR")
     rp.add_argument("--plot", action="store_true",
                     help="also redraw its figures (Fig. 7's PNGs, or sensitivity.png)")
+    rp.add_argument("--level", metavar="NAME",
+                    help="a study's rows of one uncertainty level only (the README's headline)")
     be = sub.add_parser("bench", help="decision times against the physics limit")
     be.add_argument("--repeats", type=int, default=7,
                     help="seeds per workload (decision runs = repeats x tries)")
@@ -234,7 +239,7 @@ def _sweep(args: argparse.Namespace) -> int:
         print(f"tamp: error: {bad}", file=sys.stderr)
         return 2
     out = Path(args.out)
-    jobs = study.grid(args.tasks, args.planners, args.levels, args.scenes, args.first_seed,
+    jobs = study.grid(args.scenarios, args.planners, args.levels, args.scenes, args.first_seed,
                       args.realities, tuple(args.set))
     done = len(jobs) - len({j.key for j in jobs} - {study._key(r) for r in
                                                      study.load_results(out / "results.jsonl")})
@@ -242,7 +247,7 @@ def _sweep(args: argparse.Namespace) -> int:
     try:
         for record in study.run_jobs(jobs, out, args.workers or 1, args.ray, args.ray_cpus,
                                      args.snapshots):
-            bar.set_postfix_str(f"{record['task']} {record['planner']} {record['level']} "
+            bar.set_postfix_str(f"{record['scenario']} {record['planner']} {record['level']} "
                                 f"{record.get('reality', 'exact')} seed {record['scene_seed']}",
                                 refresh=False)
             bar.update()
@@ -267,6 +272,9 @@ def _calibrate(args: argparse.Namespace) -> int:
 
     if any(not p for p in args.mcap):
         print("tamp: error: an empty recording path", file=sys.stderr)
+        return 2
+    if args.seed < 0:
+        print(f"tamp: error: --seed must be >= 0, got {args.seed}", file=sys.stderr)
         return 2
     out = Path(args.out) if args.out else Path(args.mcap[0]).with_name("calibration.json")
     if out.suffix != ".json":
@@ -317,7 +325,7 @@ def _report(args: argparse.Namespace) -> int:
     from .report import ReportError, plot, report
 
     try:
-        print(report(Path(args.dir)))
+        print(report(Path(args.dir), level=args.level))
         for path in plot(Path(args.dir)) if args.plot else []:
             print(path)
     except (ReportError, OSError, KeyError, ValueError) as exc:
@@ -339,9 +347,9 @@ def _summary(r: EpisodeResult) -> str:
 
 
 def _load(args: argparse.Namespace) -> Scene:
-    scene = load_scene(args.scene) if args.scene else make_scene(args.task, args.seed)
+    scene = load_scene(args.scene) if args.scene else make_scene(args.scenario, args.seed)
     if args.scene:
-        scene.meta.setdefault("generator", args.task)
+        scene.meta.setdefault("generator", args.scenario)
     return scene
 
 
@@ -404,7 +412,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the `tamp` console script."""
     args = _parser().parse_args(argv)
     if args.command == "scene":
-        print(make_scene(args.task, args.seed).to_yaml(), end="")
+        print(make_scene(args.scenario, args.seed).to_yaml(), end="")
         return 0
     if args.command == "sweep":
         return _sweep(args)

@@ -38,12 +38,22 @@ MAX_SETTLE_S = 1.0  #: extra settling allowed after t_rest before deciding anywa
 FALL_DEPTH = 0.02  #: an object this far (m) below its resting height has fallen. chosen.
 
 
+def legacy(record: dict) -> dict:
+    """A record with the names of today: `task` (the generator's name, before it was
+    `scenario`) becomes `scenario`. Committed results keep the old key."""
+    if "task" in record and "scenario" not in record:
+        record = {("scenario" if k == "task" else k): v for k, v in record.items()}
+    return record
+
+
 @dataclass
 class EpisodeResult:
     """The record of one episode, in-process or over ROS (`tamp episode --json`,
-    `bringup.py --json`). Times in s, speeds in m/s; total = planning + execution."""
+    `bringup.py --json`). Times in s, speeds in m/s; total = planning + execution.
+    `scenario` is the scene generator's name (push-high, ...); the scene's task family is
+    its scene's `task`."""
 
-    task: str
+    scenario: str
     planner: str
     uncertainty_b: float
     seed: int
@@ -76,8 +86,9 @@ class EpisodeResult:
 
     @classmethod
     def from_dict(cls, d: dict) -> EpisodeResult:
-        """The record of `to_dict` (unknown keys are an error)."""
-        return cls(**d)
+        """The record of `to_dict` (unknown keys are an error); a record written while the
+        generator's name was called `task` is read too (`legacy`)."""
+        return cls(**legacy(d))
 
 
 @dataclass(frozen=True)
@@ -189,7 +200,7 @@ class Progress:
 class Names:
     """What names an episode in its record."""
 
-    task: str  #: the generator (push-low, ...) or the scene's task
+    scenario: str  #: the generator (push-low, ...), else the scene's task family
     planner: str
     uncertainty_b: float
     seed: int
@@ -261,7 +272,7 @@ def run_loop(world: World, policy: Planner, execution: Execution, cfg: PlannerCo
             if on_action is not None:
                 on_action(len(progress.speeds), decision, obs.state)
     return EpisodeResult(
-        task=names.task, planner=names.planner, uncertainty_b=names.uncertainty_b,
+        scenario=names.scenario, planner=names.planner, uncertainty_b=names.uncertainty_b,
         seed=names.seed, success=outcome == "success",
         failure=None if outcome == "success" else outcome, n_actions=len(progress.speeds),
         action_speeds=[round(s, 4) for s in progress.speeds], total_time_s=progress.total_s,

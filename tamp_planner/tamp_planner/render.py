@@ -254,7 +254,7 @@ def episode_video(scene: Scene, after: Sequence[np.ndarray], result: EpisodeResu
     frames = frames or [(0.0, world.get_state()), *((t, s) for t, s in zip(ends, after,
                                                                           strict=True))]
     outcome = outcome_caption(world, result.success, result.failure, result.n_actions)
-    title = f"{result.task} seed {result.seed}, {result.planner}"
+    title = f"{result.scenario} seed {result.seed}, {result.planner}"
     timeline = episode_timeline(frames, ends, result.action_speeds, result.decision_times_s,
                                 result.execution_time_s, outcome, title)
     return write_video(world, timeline, path)

@@ -21,9 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .scenarios import family
 from .study import _ci95, _wilson95, parse_records, summarize
 from .study import plot as study_plot
-from .tasks import family
 
 #: The sensitivity study's settings, in the order of its table (directory names).
 SENSITIVITY_ORDER = ("default", "tau_x0.5", "tau_x2", "Q_5", "Q_10", "Q_40", "w_e_x0.1",
@@ -61,13 +61,14 @@ def bench_rates(d: Path) -> dict[str, float]:
             for name, w in workloads.items() if "paired" in w}
 
 
-def rate_for(rates: dict[str, float], planner: str, task: str) -> float | None:
-    """The bench throughput (steps/s) for a planner on a task: its own workload; else, on
-    a push task (one object: the planner's batching sets the rate), the same planner on
-    push-high, then TAMPC on the task; else (clutter: its 6-10x costlier steps set it)
-    TAMPC on the task only. None if the bench has none."""
-    proxies = [f"{planner}/push-high/first"] if family(task) == family("push-high") else []
-    for name in (f"{planner}/{task}/first", *proxies, f"tampc/{task}/first"):
+def rate_for(rates: dict[str, float], planner: str, scenario: str) -> float | None:
+    """The bench throughput (steps/s) for a planner on a scenario: its own workload; else,
+    on a scenario of push-high's family (one object: the planner's batching sets the rate),
+    the same planner on push-high, then TAMPC on the scenario; else (clutter: its 6-10x
+    costlier steps set it) TAMPC on the scenario only. None if the bench has none."""
+    same = family(scenario) == family("push-high")
+    proxies = [f"{planner}/push-high/first"] if same else []
+    for name in (f"{planner}/{scenario}/first", *proxies, f"tampc/{scenario}/first"):
         if name in rates:
             return rates[name]
     return None
@@ -128,29 +129,29 @@ def percent(k: int, n: int) -> str:
 
 
 def study_table(records: list[dict], rates: dict[str, float]) -> str:
-    """One row per task, planner and level: success with its 95% Wilson interval, total
+    """One row per scenario, planner and level: success with its 95% Wilson interval, total
     time with its 95% interval, the robot's wait (wall-clock, and at the bench's rate)."""
     several = len({r.get("reality", "exact") for r in records}) > 1
-    lines = ["| task | level (b) | planner | " + ("reality | " if several else "") +
+    lines = ["| scenario | level (b) | planner | " + ("reality | " if several else "") +
              "episodes | success (95% CI) | actions | total time (s, ±95% CI) | "
              "robot waited (s) | at bench rate (s) | steps/decision (median) |",
              "|" + "---|" * (11 if several else 10)]
     cells: dict[tuple[str, str, str, str], list[dict]] = {}  # grouped once, as summarize
     for r in records:
-        key = (r["task"], r["planner"], r["level"], r.get("reality", "exact"))
+        key = (r["scenario"], r["planner"], r["level"], r.get("reality", "exact"))
         cells.setdefault(key, []).append(r)
     for row in summarize(records):
-        rs = cells[(row["task"], row["planner"], row["level"], row["reality"])]
+        rs = cells[(row["scenario"], row["planner"], row["level"], row["reality"])]
         k, n = sum(r["success"] for r in rs), len(rs)
         lo, hi = _wilson95(k, n)
-        rate = rate_for(rates, row["planner"], row["task"])
+        rate = rate_for(rates, row["planner"], row["scenario"])
         counted = all("decision_steps" in r for r in rs)  # records older than the steps: –
         implied = ("–" if rate is None or not counted
                    else f"{np.mean([implied_wait(r, rate) for r in rs]):.2f}")
         steps = [s for r in rs for s in r.get("decision_steps", [])]
         reality = f"{Path(row['reality']).stem} | " if several else ""
         lines.append(
-            f"| {row['task']} | {row['level']} ({row['uncertainty_b']:g}) | {row['planner']} | "
+            f"| {row['scenario']} | {row['level']} ({row['uncertainty_b']:g}) | {row['planner']} | "
             f"{reality}{n} | {percent(k, n)} [{100 * lo:.0f}, {100 * hi:.0f}] | "
             f"{row['mean_actions']:.1f} | {row['mean_total_time_s']:.1f} ± "
             f"{row['total_time_ci95_s']:.1f} | {row['mean_planning_time_s']:.2f} | {implied} | "
@@ -160,37 +161,37 @@ def study_table(records: list[dict], rates: dict[str, float]) -> str:
 
 def sensitivity_rows(d: Path) -> list[dict]:
     """Per setting directory of d (in SENSITIVITY_ORDER, then by name): its settings and,
-    per task, the episodes, successes and total times."""
+    per scenario, the episodes, successes and total times."""
     dirs = [p for p in d.iterdir() if p.is_dir() and _has_results(p)]
     rank = {name: i for i, name in enumerate(SENSITIVITY_ORDER)}
     dirs.sort(key=lambda p: (rank.get(p.name, len(rank)), p.name))
     rows = []
     for p in dirs:
         records = load_records(p)
-        tasks: dict[str, dict] = {}
+        scenarios: dict[str, dict] = {}
         for r in records:
-            t = tasks.setdefault(r["task"], {"n": 0, "k": 0, "times": []})
+            t = scenarios.setdefault(r["scenario"], {"n": 0, "k": 0, "times": []})
             t["n"] += 1
             t["k"] += int(r["success"])
             t["times"].append(r["total_time_s"])
         settings = records[0].get("settings", {}) if records else {}
-        rows.append({"name": p.name, "settings": settings, "tasks": tasks,
+        rows.append({"name": p.name, "settings": settings, "scenarios": scenarios,
                      "seeds": _seed_range(records) if records else "no seeds"})
     return rows
 
 
 def sensitivity_table(rows: list[dict]) -> str:
-    """One row per setting: success (95% CI) and mean total time (±95% CI) per task."""
-    tasks = sorted({t for r in rows for t in r["tasks"]})
+    """One row per setting: success (95% CI) and mean total time (±95% CI) per scenario."""
+    scenarios = sorted({t for r in rows for t in r["scenarios"]})
     head = "| setting | " + " | ".join(f"{t} success (95% CI) | {t} total time (s)"
-                                       for t in tasks) + " |"
-    lines = [head, "|" + "---|" * (1 + 2 * len(tasks))]
+                                       for t in scenarios) + " |"
+    lines = [head, "|" + "---|" * (1 + 2 * len(scenarios))]
     for r in rows:
         changed = ", ".join(f"{k}={v}" for k, v in r["settings"].items())
         label = f"{r['name']} (`{changed}`)" if changed else r["name"]
         cells = []
-        for t in tasks:
-            c = r["tasks"].get(t)
+        for t in scenarios:
+            c = r["scenarios"].get(t)
             if c is None:
                 cells += ["–", "–"]
                 continue
@@ -203,19 +204,19 @@ def sensitivity_table(rows: list[dict]) -> str:
 
 
 def plot_sensitivity(rows: list[dict], out: Path) -> Path:
-    """sensitivity.png: success and total time per setting, one panel pair per task."""
+    """sensitivity.png: success and total time per setting, one panel pair per scenario."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    tasks = sorted({t for r in rows for t in r["tasks"]})
-    fig, axes = plt.subplots(2, len(tasks), figsize=(6 * len(tasks), 6.5), squeeze=False,
+    scenarios = sorted({t for r in rows for t in r["scenarios"]})
+    fig, axes = plt.subplots(2, len(scenarios), figsize=(6 * len(scenarios), 6.5), squeeze=False,
                              sharex=True)
     names = [r["name"] for r in rows]
     x = np.arange(len(rows))
-    for j, task in enumerate(tasks):
-        cells = [r["tasks"].get(task, {"n": 0, "k": 0, "times": []}) for r in rows]
+    for j, scenario in enumerate(scenarios):
+        cells = [r["scenarios"].get(scenario, {"n": 0, "k": 0, "times": []}) for r in rows]
         rate = [100 * c["k"] / c["n"] if c["n"] else math.nan for c in cells]
         ci = [_wilson95(c["k"], c["n"]) for c in cells]
         below = [max(0.0, v - 100 * lo) for v, (lo, _) in zip(rate, ci, strict=True)]
@@ -225,7 +226,7 @@ def plot_sensitivity(rows: list[dict], out: Path) -> Path:
         mean = [t.mean() if len(t) else math.nan for t in times]
         err = [_ci95(t) for t in times]
         axes[1, j].errorbar(x, mean, yerr=err, fmt="o", capsize=3, color="tab:orange")
-        axes[0, j].set_title(f"{task}: TAMPC at medium")
+        axes[0, j].set_title(f"{scenario}: TAMPC at medium")
         axes[0, j].set_ylabel("success rate (%)")
         axes[1, j].set_ylabel("total time (s)")
         for ax in axes[:, j]:
@@ -251,15 +252,18 @@ def plot(d: Path) -> list[Path]:
     return [plot_sensitivity(rows, d)]
 
 
-def report(d: Path) -> str:
-    """The Markdown a study directory's files give (deterministic: the README pastes it)."""
+def report(d: Path, level: str | None = None) -> str:
+    """The Markdown a study directory's files give (deterministic: the docs paste it);
+    level: a study's records of that uncertainty level only."""
     d = Path(d)
     if not d.is_dir():
         raise ReportError(f"{d}: not a directory")
     if _has_results(d):
         records = load_records(d)
+        if level is not None:
+            records = [r for r in records if r["level"] == level]
         if not records:
-            raise ReportError(f"{d}: no records")
+            raise ReportError(f"{d}: no records" + (f" at level {level}" if level else ""))
         return _header(d, records) + "\n\n" + study_table(records, bench_rates(d))
     rows = sensitivity_rows(d)
     if not rows:

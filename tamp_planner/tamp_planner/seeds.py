@@ -1,6 +1,6 @@
-"""The two seed ranges, named in one place (the evidence rules of the README).
+"""The two seed ranges, named in one place (the evidence rules of docs/results.md).
 
-Every constant tuned so far was tuned on tuning seeds; every result reported in the README
+Every constant tuned so far was tuned on tuning seeds; every result reported in the docs
 or a closing note comes from evaluation seeds, which no tuning ever saw. A scene's seed is
 also its episode's seed (`tamp_planner.streams`).
 """

@@ -11,8 +11,8 @@ cores/N threads, which is faster overall but inflates each episode's planning ti
 Backends: a local process pool (default), or Ray (`--ray ADDRESS`, the optional `ray`
 extra): every episode is a Ray task that asks for `ray_cpus` CPUs and plans on that many
 threads; the records come back to this process and go to the same results file as they
-finish. `--snapshots K` renders the first K seeds of every (task, planner, level) cell to
-DIR/snapshots/<task>-<planner>-<level>-<seed>/; the episode sends its states back and
+finish. `--snapshots K` renders the first K seeds of every (scenario, planner, level) cell to
+DIR/snapshots/<scenario>-<planner>-<level>-<seed>/; the episode sends its states back and
 this process renders them, so it works the same with either backend.
 """
 
@@ -34,19 +34,19 @@ from typing import Any
 import numpy as np
 
 from .config import PlannerConfig, parse_uncertainty
-from .episode import run_episode
+from .episode import legacy, run_episode
 from .reality import load_reality
+from .scenarios import make_scene
 from .seeds import kind
 from .task import config_of
-from .tasks import make_scene
 
 RAY_OBJECT_STORE_BYTES = 256 * 2**20  #: object store of a local Ray instance (bytes). chosen.
 
 @dataclass(frozen=True)
 class Job:
-    """One episode of a sweep: deterministic in (task, seed, level, planner, reality)."""
+    """One episode of a sweep: deterministic in (scenario, seed, level, planner, reality)."""
 
-    task: str
+    scenario: str
     planner: str
     level: str
     seed: int
@@ -57,7 +57,7 @@ class Job:
     @property
     def key(self) -> tuple[str, str, str, int, str]:
         """Identity of the episode in results.jsonl."""
-        return (self.task, self.planner, self.level, self.seed, self.reality)
+        return (self.scenario, self.planner, self.level, self.seed, self.reality)
 
 
 def config_hash(cfg: PlannerConfig) -> str:
@@ -66,12 +66,12 @@ def config_hash(cfg: PlannerConfig) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
-def grid(tasks: Iterable[str], planners: Iterable[str], levels: Iterable[str],
+def grid(scenarios: Iterable[str], planners: Iterable[str], levels: Iterable[str],
          scenes: int, first_seed: int = 0, realities: Iterable[str] = ("exact",),
          settings: tuple[tuple[str, object], ...] = ()) -> list[Job]:
-    """Every (task, level, planner, reality, seed) combination, seeds first_seed..
+    """Every (scenario, level, planner, reality, seed) combination, seeds first_seed..
     first_seed+scenes-1, each with the planner `settings` on top of its task's."""
-    return [Job(t, p, lv, s, r, settings) for t in tasks for lv in levels for p in planners
+    return [Job(t, p, lv, s, r, settings) for t in scenarios for lv in levels for p in planners
             for r in realities for s in range(first_seed, first_seed + scenes)]
 
 
@@ -80,7 +80,7 @@ def run_job(job: Job, nthread: int | None = None,
     """Run one episode on `nthread` planning threads; the record holds every
     `tamp episode --json` field plus the level, the scene seed and the configuration hash.
     If `states` is a list, the state (nstate,) after each action is appended to it."""
-    scene = make_scene(job.task, job.seed)
+    scene = make_scene(job.scenario, job.seed)
     cfg = config_of(scene, **{**dict(job.settings), "nthread": nthread})
 
     def on_action(_i: int, _decision: object, state: np.ndarray) -> None:
@@ -102,18 +102,19 @@ def load_results(path: Path) -> list[dict]:
 
 
 def parse_records(text: str) -> list[dict]:
-    """The records of a results.jsonl's text; a torn line (killed mid-write) is ignored."""
+    """The records of a results.jsonl's text, in today's names (`episode.legacy`); a torn
+    line (killed mid-write) is ignored."""
     records = []
     for line in text.splitlines():
         try:
-            records.append(json.loads(line))
+            records.append(legacy(json.loads(line)))
         except json.JSONDecodeError:
             continue
     return records
 
 
 def _key(record: dict) -> tuple[str, str, str, int, str]:
-    return (record["task"], record["planner"], record["level"], int(record["scene_seed"]),
+    return (record["scenario"], record["planner"], record["level"], int(record["scene_seed"]),
             record.get("reality", "exact"))
 
 
@@ -134,26 +135,26 @@ def _work(work: Work) -> Done:
 
 
 def snapshot_keys(jobs: list[Job], k: int) -> set[tuple[str, str, str, int, str]]:
-    """Keys of the first (lowest) k seeds of every (task, planner, level, reality) cell."""
+    """Keys of the first (lowest) k seeds of every (scenario, planner, level, reality) cell."""
     cells: dict[tuple[str, str, str, str], list[int]] = {}
     for j in jobs:
-        cells.setdefault((j.task, j.planner, j.level, j.reality), []).append(j.seed)
+        cells.setdefault((j.scenario, j.planner, j.level, j.reality), []).append(j.seed)
     return {(t, p, lv, s, r) for (t, p, lv, r), seeds in cells.items()
             for s in sorted(set(seeds))[:k]}
 
 
 def write_snapshots(job: Job, record: dict, states: list[np.ndarray], out: Path) -> list[Path]:
     """An episode's snapshots as `tamp episode --render` writes them, in
-    out/snapshots/<task>-<planner>-<level>-<seed>/; returns the PNG paths."""
+    out/snapshots/<scenario>-<planner>-<level>-<seed>/; returns the PNG paths."""
     from .render import render_episode
 
-    return render_episode(make_scene(job.task, job.seed), states, record["success"],
+    return render_episode(make_scene(job.scenario, job.seed), states, record["success"],
                           record["failure"], out / "snapshots" / _snapshot_name(job))
 
 
 def _snapshot_name(job: Job) -> str:
-    """<task>-<planner>-<level>-<seed>, and -<reality> off the exact one (a file's stem)."""
-    name = f"{job.task}-{job.planner}-{job.level}-{job.seed}"
+    """<scenario>-<planner>-<level>-<seed>, and -<reality> off the exact one (a file's stem)."""
+    name = f"{job.scenario}-{job.planner}-{job.level}-{job.seed}"
     return name if job.reality == "exact" else f"{name}-{Path(job.reality).stem}"
 
 
@@ -273,21 +274,21 @@ def _mean_thirds(rs: list[dict]) -> tuple[float, float]:
 
 
 def summarize(records: list[dict]) -> list[dict]:
-    """Per (task, planner, level, reality), in order of task, planner, reality and
+    """Per (scenario, planner, level, reality), in order of scenario, planner, reality and
     uncertainty: episodes, success rate, mean times with 95% CI, actions, speeds."""
     groups: dict[tuple[str, str, str, str], list[dict]] = {}
     for r in records:
-        key = (r["task"], r["planner"], r["level"], r.get("reality", "exact"))
+        key = (r["scenario"], r["planner"], r["level"], r.get("reality", "exact"))
         groups.setdefault(key, []).append(r)
     rows = []
     order = sorted(groups.items(),
                    key=lambda kv: (kv[0][0], kv[0][1], kv[0][3], kv[1][0]["uncertainty_b"]))
-    for (task, planner, level, reality), rs in order:
+    for (scenario, planner, level, reality), rs in order:
         total = np.array([r["total_time_s"] for r in rs])
         speeds = [s for r in rs for s in r["action_speeds"]]
         first, last = _mean_thirds(rs)
         rows.append({
-            "task": task, "planner": planner, "level": level, "reality": reality,
+            "scenario": scenario, "planner": planner, "level": level, "reality": reality,
             "uncertainty_b": rs[0]["uncertainty_b"], "episodes": len(rs),
             "success_rate": float(np.mean([r["success"] for r in rs])),
             "mean_total_time_s": float(total.mean()), "total_time_ci95_s": _ci95(total),
@@ -301,7 +302,7 @@ def summarize(records: list[dict]) -> list[dict]:
 
 
 def write_summary(rows: list[dict], path: Path) -> None:
-    """summary.csv with one row per (task, planner, level)."""
+    """summary.csv with one row per (scenario, planner, level)."""
     if not rows:
         return
     with path.open("w", newline="") as f:
@@ -312,13 +313,13 @@ def write_summary(rows: list[dict], path: Path) -> None:
 
 def markdown_table(rows: list[dict]) -> str:
     """The summary as a Markdown table."""
-    head = ("| task | level (b) | planner | reality | episodes | success | mean actions | "
+    head = ("| scenario | level (b) | planner | reality | episodes | success | mean actions | "
             "mean speed (m/s) | speed first/last third (m/s) | total time (s, ±95% CI) | "
             "planning (s) |")
     lines = [head, "|" + "---|" * 11]
     for r in rows:
         lines.append(
-            f"| {r['task']} | {r['level']} ({r['uncertainty_b']:g}) | {r['planner']} | "
+            f"| {r['scenario']} | {r['level']} ({r['uncertainty_b']:g}) | {r['planner']} | "
             f"{_reality_name(r)} | "
             f"{r['episodes']} | {100 * r['success_rate']:.0f}% | {r['mean_actions']:.1f} | "
             f"{r['mean_action_speed']:.2f} | {_thirds_cell(r)} | {r['mean_total_time_s']:.1f} ± "
@@ -353,21 +354,23 @@ MARKERS = "os^Dv<>"
 
 def plot(rows: list[dict], out: Path) -> list[Path]:
     """The paper's Fig. 7: success rate and total time against the uncertainty level, one
-    panel per task, one line per planner, 95% intervals as error bars. Returns the PNGs."""
+    panel per scenario, one line per planner, 95% intervals as error bars. Returns the PNGs."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    tasks = sorted({r["task"] for r in rows})
+    scenarios = sorted({r["scenario"] for r in rows})
     lines = sorted({(r["planner"], r.get("reality", "exact")) for r in rows})
     several = len({reality for _, reality in lines}) > 1
     paths = []
     for name, ylabel in (("success_rate", "success rate (%)"), ("total_time", "total time (s)")):
-        fig, axes = plt.subplots(1, len(tasks), figsize=(5 * len(tasks), 3.6), squeeze=False)
-        for ax, task in zip(axes[0], tasks, strict=True):
+        fig, axes = plt.subplots(1, len(scenarios), figsize=(5 * len(scenarios), 3.6),
+                                 squeeze=False)
+        for ax, scenario in zip(axes[0], scenarios, strict=True):
             for i, (planner, reality) in enumerate(lines):
-                cell = sorted((r for r in rows if r["task"] == task and r["planner"] == planner
+                cell = sorted((r for r in rows if r["scenario"] == scenario
+                               and r["planner"] == planner
                                and r.get("reality", "exact") == reality),
                               key=lambda r: r["uncertainty_b"])
                 if not cell:
@@ -387,12 +390,12 @@ def plot(rows: list[dict], out: Path) -> list[Path]:
                 label = planner.upper() + (f" ({Path(reality).stem})" if several else "")
                 ax.errorbar(b, y, yerr=err, marker=MARKERS[i % len(MARKERS)], capsize=3,
                             label=label)
-            levels = sorted({r["uncertainty_b"] for r in rows if r["task"] == task})
+            levels = sorted({r["uncertainty_b"] for r in rows if r["scenario"] == scenario})
             ax.set_xticks(levels)  # the levels themselves, not the dodged positions
             if len(levels) == 1:
                 half = (len(lines) / 2 + 1) * PLOT_DODGE_B  # every dodged line inside
                 ax.set_xlim(levels[0] - half, levels[0] + half)
-            ax.set_title(task)
+            ax.set_title(scenario)
             ax.set_xlabel("uncertainty level b")
             ax.set_ylabel(ylabel)
             ax.grid(alpha=0.3)

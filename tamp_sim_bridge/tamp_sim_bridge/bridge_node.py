@@ -1,5 +1,5 @@
 """ROS 2 node `tamp_sim_bridge`: the stochastic MuJoCo execution world behind the topics
-of OptiTrack and the UR5 (the README's topic table), so that the planner cannot tell it
+of OptiTrack and the UR5 (docs/ros.md's topic table), so that the planner cannot tell it
 from the real cell.
 
 Threads: the executor (main thread) runs the command callbacks, which only clamp and

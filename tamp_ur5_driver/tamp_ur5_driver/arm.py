@@ -41,7 +41,7 @@ from .runtime import (
     Rate,
 )
 
-SILENCE_S = 0.1  #: no command for this long: stop (the README's "The ROS 2 stack")
+SILENCE_S = 0.1  #: no command for this long: stop (docs/ros.md: the nodes)
 CONNECT_TIMEOUT_S = 15.0  #: ur_rtde's handshake and script upload
 CALL_TIMEOUT_S = 0.5  #: one cycle's request; speedStop may take a braking time longer
 STALL_S = 0.5  #: the RTDE timestamp not advancing for this long: connection lost

@@ -1,5 +1,5 @@
 """ROS 2 node `tamp_ur5_driver`: the real UR5, Robotiq gripper and OptiTrack behind the sim
-bridge's topics (the README's topic table), so that the planner cannot tell them apart.
+bridge's topics (docs/ros.md's topic table), so that the planner cannot tell them apart.
 
 In: /tamp/cmd_vel (planar twist, table frame) and /tamp/gripper_cmd (finger velocity).
 Out: /ur5/tool_pose and /ur5/joint_states at the controller rate, /optitrack/<name>/pose

@@ -2,7 +2,7 @@
 conversions.
 
 Shared by the planner node, the sim bridge, the UR5 driver, bringup and the recorder so
-that they stay interchangeable (the README's topic table, "The ROS 2 stack"). This module
+that they stay interchangeable (the topic table of docs/ros.md). This module
 imports rclpy and message packages, so the planning core never imports it.
 """
 
@@ -59,7 +59,7 @@ class Topic:
     publisher: str  #: who publishes it
 
 
-#: The stack's fixed topics (the README's topic table); the motion-capture topics of the
+#: The stack's fixed topics (docs/ros.md's topic table); the motion-capture topics of the
 #: scene's bodies come on top (`stack_topics`).
 FIXED_TOPICS = (
     Topic(TOOL_POSE, "geometry_msgs/msg/PoseStamped", SENSOR_QOS, "bridge or driver"),

@@ -1,6 +1,9 @@
-"""Scene generators by task name, following Sec. 8.1 and its footnotes.
+"""The scenarios: scene generators by name (push-low, push-high, push-changing, push-L,
+clutter), following Sec. 8.1 and its footnotes.
 
-Every generator takes a seed and returns the same Scene for the same seed.
+A scenario is a generator; the scenes it makes belong to a task family (`tamp_planner.task`:
+push or clutter), named in each scene's `task`. Every generator takes a seed and returns
+the same Scene for the same seed.
 """
 
 from __future__ import annotations
@@ -260,7 +263,8 @@ def clutter(seed: int) -> Scene:
     )
 
 
-GENERATORS: dict[str, Callable[[int], Scene]] = {
+#: The scenarios by name.
+SCENARIOS: dict[str, Callable[[int], Scene]] = {
     "push-low": push_low,
     "push-high": push_high,
     "push-changing": push_changing,
@@ -269,15 +273,16 @@ GENERATORS: dict[str, Callable[[int], Scene]] = {
 }
 
 
-def family(task: str) -> str:
-    """The task family (`tamp_planner.task`) of a named generator's scenes."""
-    return make_scene(task, 0).task
+def family(scenario: str) -> str:
+    """The task family (`tamp_planner.task`) of a scenario's scenes."""
+    return make_scene(scenario, 0).task
 
 
-def make_scene(task: str, seed: int) -> Scene:
-    """The seeded scene of a named task. Raises ValueError for an unknown task."""
+def make_scene(scenario: str, seed: int) -> Scene:
+    """The seeded scene of a scenario. Raises ValueError for an unknown scenario."""
     try:
-        gen = GENERATORS[task]
+        gen = SCENARIOS[scenario]
     except KeyError:
-        raise ValueError(f"unknown task {task!r}; known: {', '.join(GENERATORS)}") from None
+        raise ValueError(f"unknown scenario {scenario!r}; known: {', '.join(SCENARIOS)}"
+                         ) from None
     return gen(seed)
