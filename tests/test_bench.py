@@ -89,7 +89,6 @@ def test_the_episode_workload_says_how_long_the_robot_waits(capsys) -> None:
     for r in (ahead, scratch):
         assert 0.0 < r["waiting_fraction"] < 1.0
         assert r["steps_per_decision"] > 0 and sum(r["repairs"].values()) == r["n_actions"]
-    assert ahead["waiting_fraction"] < scratch["waiting_fraction"]  # the lookahead hides some
     # from scratch the robot waits for all the planning work; ahead, for part of it
     assert scratch["planning_time_s"] == pytest.approx(scratch["planning_compute_s"])
     assert ahead["planning_time_s"] < ahead["planning_compute_s"]

@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 
 from tamp_planner.cli import main
-from tamp_planner.report import ReportError, implied_wait, percent, rate_for, report
+from tamp_planner.report import ReportError, implied_wait, rate_for, report
+from tamp_planner.stats import percent
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -78,9 +79,11 @@ def test_a_directory_of_settings_is_a_sensitivity_table(tmp_path: Path) -> None:
     d = tmp_path / "sensitivity"
     _write(d / "default", [_record(100000, True, 4.0), _record(100001, True, 6.0)])
     _write(d / "Q_5", [_record(100000, False, 9.0, settings={"q_samples": 5})], gz=False)
+    assert report(d).splitlines()[4].startswith("| Q_5 ")  # by name, without the study's order
+    (d / "order.txt").write_text("default\nQ_5\n")
     text = report(d)
     lines = text.splitlines()
-    assert lines[0].startswith("2 settings, TAMPC at medium")
+    assert lines[0].startswith("2 settings, TAMPC at medium")  # what its records hold
     assert lines[4].startswith("| default | 2/2 ") and "| 5.0 ± 2.0 |" in lines[4]
     assert lines[5].startswith("| Q_5 (`q_samples=5`) | 0/1 [0, 79]% | 9.0 ± 0.0 |")
     assert main(["report", str(d), "--plot"]) == 0
@@ -106,3 +109,15 @@ def test_the_docs_tables_are_the_report_of_the_committed_results() -> None:
                 f"{page.name}'s {name}{options} is stale")
             seen.add((page.name, name))
     assert ("README.md", "results/study") in seen and ("results.md", "results/study") in seen
+
+
+def test_one_table_builder_and_the_intervals() -> None:
+    from tamp_planner import markdown
+    from tamp_planner.stats import ci95, wilson95
+
+    assert markdown.table(["a", "b"], [["1", "2"]]) == "| a | b |\n|---|---|\n| 1 | 2 |"
+    with pytest.raises(ValueError, match="1 cells under 2 columns"):
+        markdown.table(["a", "b"], [["1"]])
+    lo, hi = wilson95(200, 200)  # all succeeded: the interval still reaches below 100%
+    assert hi == 1.0 and 0.98 < lo < 0.99 and wilson95(0, 0) == (0.0, 0.0)
+    assert ci95([1.0]) == 0.0 and ci95([1.0, 3.0]) == pytest.approx(1.96 * 2 ** 0.5 / 2 ** 0.5)

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from tamp_planner import study
+from tamp_planner import records, study
 from tamp_planner.cli import main
 
 
@@ -26,7 +26,7 @@ def test_sweep_writes_results_and_resumes_without_repeating(tmp_path, capsys) ->
     with (tmp_path / "results.jsonl").open("a") as f:
         f.write('{"task": "push-lo')
     assert main(args) == 0
-    assert len(study.load_results(tmp_path / "results.jsonl")) == 2
+    assert len(records.load_results(tmp_path / "results.jsonl")) == 2
     assert (tmp_path / "summary.csv").read_text().startswith("scenario,planner,level")
     for name in ("success_rate.png", "total_time.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

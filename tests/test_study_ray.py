@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from tamp_planner import study
+from tamp_planner import records
 from tamp_planner.cli import main
 
 # push-high at low noise: four actions per episode, so the snapshots have middle frames
@@ -19,7 +19,7 @@ SAME = ("scenario", "planner", "level", "scene_seed", "uncertainty_b", "success"
 
 
 def _by_key(path) -> dict:
-    return {study._key(r): r for r in study.load_results(path)}
+    return {records.key(r): r for r in records.load_results(path)}
 
 
 def test_ray_backend_writes_the_same_records_and_resumes(tmp_path, capsys) -> None:
@@ -59,7 +59,7 @@ def test_an_unreachable_ray_address_is_one_line_and_exit_2(tmp_path, capsys, mon
     assert main([*SWEEP, "--out", str(tmp_path), "--ray", address]) == 2
     err = capsys.readouterr().err
     assert err.rstrip().splitlines()[-1].split("\r")[-1].startswith("tamp: error: ")
-    assert not study.load_results(tmp_path / "results.jsonl")
+    assert not records.load_results(tmp_path / "results.jsonl")
 
 
 def test_ray_and_workers_together_exit_2(tmp_path, capsys) -> None:

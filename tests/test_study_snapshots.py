@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from PIL import Image
 
-from tamp_planner import study
+from tamp_planner import records, study
 from tamp_planner.cli import main
 from tamp_planner.render import WIDTH
 
@@ -16,9 +16,9 @@ def test_pool_sweep_renders_the_first_seeds_of_each_cell(tmp_path) -> None:
     assert main(args) == 0
     shots = sorted(p.name for p in (tmp_path / "snapshots").iterdir())
     assert shots == [f"push-low-tampc-{lv}-{s}" for lv in ("low", "none") for s in (4, 5)]
-    records = {study._key(r): r for r in study.load_results(tmp_path / "results.jsonl")}
+    by_key = {records.key(r): r for r in records.load_results(tmp_path / "results.jsonl")}
     for name in shots:
-        record = records[("push-low", "tampc", name.split("-")[3], int(name.split("-")[4]),
+        record = by_key[("push-low", "tampc", name.split("-")[3], int(name.split("-")[4]),
                           "exact")]
         frames = sorted((tmp_path / "snapshots" / name).glob("*.png"))
         assert {"initial.png", "final.png", "strip.png"} <= {p.name for p in frames}

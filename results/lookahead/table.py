@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from tamp_planner.study import _wilson95 as wilson
-from tamp_planner.study import parse_records
+from tamp_planner.records import parse_records
+from tamp_planner.stats import wilson95 as wilson
 
 HERE = Path(__file__).parent
 TASKS = ("push-high", "push-changing", "push-L", "clutter")

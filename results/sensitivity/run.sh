@@ -2,7 +2,8 @@
 # Sensitivity: TAMPC at medium on push-low and push-high, evaluation seeds 100000-100029,
 # one setting varied at a time from the defaults (the baseline is results/study's TAMPC
 # medium cells, the same seeds). One directory per setting; resumable.
-# `tamp report results/sensitivity` prints the table and draws sensitivity.png.
+# `tamp report results/sensitivity` prints the table (rows in the order of order.txt) and
+# draws sensitivity.png.
 set -e
 cd "$(dirname "$0")/../.."
 . results/sweeplib.sh

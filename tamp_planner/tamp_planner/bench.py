@@ -42,6 +42,7 @@ import mujoco
 import mujoco.rollout
 import numpy as np
 
+from . import markdown
 from .config import PlannerConfig
 from .planners import Decision, make_planner
 from .rollout import Rollouts
@@ -271,22 +272,20 @@ def workload_names() -> list[str]:
 
 def table(result: dict) -> str:
     """The bench result as a Markdown table."""
-    lines = ["| workload | median (s) | p95 (s) | steps | steps/s | bare rollout steps/s | "
-             "efficiency | vs serial | 1→all threads | peak RSS (MB) |", "|" + "---|" * 10]
-    for name, r in result["workloads"].items():
-        lines.append(
-            f"| {name} | {r['decision_median_s']:.3f} | {r['decision_p95_s']:.3f} | "
-            f"{r['steps']} | {r['steps_per_s']:,.0f} | {r['bare_rollout_steps_per_s']:,.0f} | "
-            f"{r['efficiency']:.2f} | {r['speedup_vs_serial']:.1f}x | "
-            f"{r['thread_scaling']:.2f}x | {r['peak_rss_mb']:.0f} |")
+    out = markdown.table(
+        ["workload", "median (s)", "p95 (s)", "steps", "steps/s", "bare rollout steps/s",
+         "efficiency", "vs serial", "1→all threads", "peak RSS (MB)"],
+        ([name, f"{r['decision_median_s']:.3f}", f"{r['decision_p95_s']:.3f}", f"{r['steps']}",
+          f"{r['steps_per_s']:,.0f}", f"{r['bare_rollout_steps_per_s']:,.0f}",
+          f"{r['efficiency']:.2f}", f"{r['speedup_vs_serial']:.1f}x",
+          f"{r['thread_scaling']:.2f}x", f"{r['peak_rss_mb']:.0f}"]
+         for name, r in result["workloads"].items()))
     if result.get("episodes"):
-        lines += ["", "| episode | mode | success | actions | total (s) | robot waits (s) | "
-                  "waiting | planning work (s) | steps/decision |", "|" + "---|" * 9]
-        for name, modes in result["episodes"].items():
-            for mode, r in modes.items():
-                lines.append(
-                    f"| {name} | {mode} | {r['success']} | {r['n_actions']} | "
-                    f"{r['total_time_s']:.2f} | {r['planning_time_s']:.2f} | "
-                    f"{100 * r['waiting_fraction']:.0f}% | {r['planning_compute_s']:.2f} | "
-                    f"{r['steps_per_decision']:,.0f} |")
-    return "\n".join(lines)
+        out += "\n\n" + markdown.table(
+            ["episode", "mode", "success", "actions", "total (s)", "robot waits (s)", "waiting",
+             "planning work (s)", "steps/decision"],
+            ([name, mode, f"{r['success']}", f"{r['n_actions']}", f"{r['total_time_s']:.2f}",
+              f"{r['planning_time_s']:.2f}", f"{100 * r['waiting_fraction']:.0f}%",
+              f"{r['planning_compute_s']:.2f}", f"{r['steps_per_decision']:,.0f}"]
+             for name, modes in result["episodes"].items() for mode, r in modes.items()))
+    return out

@@ -232,7 +232,7 @@ def _sweep_flags(args: argparse.Namespace) -> str | None:
 def _sweep(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from . import study
+    from . import records, study
 
     bad = _sweep_flags(args)
     if bad:
@@ -241,8 +241,8 @@ def _sweep(args: argparse.Namespace) -> int:
     out = Path(args.out)
     jobs = study.grid(args.scenarios, args.planners, args.levels, args.scenes, args.first_seed,
                       args.realities, tuple(args.set))
-    done = len(jobs) - len({j.key for j in jobs} - {study._key(r) for r in
-                                                     study.load_results(out / "results.jsonl")})
+    done = len(jobs) - len({j.key for j in jobs} - {records.key(r) for r in
+                                                     records.load_results(out / "results.jsonl")})
     bar = tqdm(total=len(jobs), initial=done, unit="episode", dynamic_ncols=True)
     try:
         for record in study.run_jobs(jobs, out, args.workers or 1, args.ray, args.ray_cpus,
@@ -259,7 +259,7 @@ def _sweep(args: argparse.Namespace) -> int:
     finally:
         bar.close()
     keys = {j.key for j in jobs}
-    records = [r for r in study.load_results(out / "results.jsonl") if study._key(r) in keys]
+    records = [r for r in records.load_results(out / "results.jsonl") if records.key(r) in keys]
     rows = study.summarize(records)
     study.write_summary(rows, out / "summary.csv")
     study.plot(rows, out)
@@ -307,10 +307,10 @@ def _calibrate(args: argparse.Namespace) -> int:
 
 
 def _plot(args: argparse.Namespace) -> int:
-    from . import study
+    from . import records, study
 
     out = Path(args.dir)
-    records = study.load_results(out / "results.jsonl")
+    records = records.load_results(out / "results.jsonl")
     if not records:
         print(f"tamp: error: no results in {out / 'results.jsonl'}", file=sys.stderr)
         return 2

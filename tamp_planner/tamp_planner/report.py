@@ -21,13 +21,16 @@ from pathlib import Path
 
 import numpy as np
 
+from . import markdown
+from .records import cell, parse_records
 from .scenarios import family
-from .study import _ci95, _wilson95, parse_records, summarize
+from .stats import ci95, percent, wilson95
 from .study import plot as study_plot
+from .study import summarize
 
-#: The sensitivity study's settings, in the order of its table (directory names).
-SENSITIVITY_ORDER = ("default", "tau_x0.5", "tau_x2", "Q_5", "Q_10", "Q_40", "w_e_x0.1",
-                     "w_e_x10", "t_rest_0.2", "t_rest_0.8", "n_max_6", "n_max_14")
+#: a sensitivity study's own order of its settings (directory names, one a line); the
+#: settings it does not name come after, by name
+ORDER_FILE = "order.txt"
 
 
 class ReportError(Exception):
@@ -121,49 +124,43 @@ def _header(d: Path, records: list[dict]) -> str:
     return f"{len(records)} episodes, {_seed_range(records)}, commit {commit}; {load_line(d)}."
 
 
-def percent(k: int, n: int) -> str:
-    """k of n as a percentage, whole where it is whole ("97%"), else to 0.1 ("99.5%": 199
-    of 200 must not read as 100%)."""
-    p = 100 * k / n
-    return f"{p:.0f}%" if abs(p - round(p)) < 1e-9 else f"{p:.1f}%"
-
-
 def study_table(records: list[dict], rates: dict[str, float]) -> str:
     """One row per scenario, planner and level: success with its 95% Wilson interval, total
     time with its 95% interval, the robot's wait (wall-clock, and at the bench's rate)."""
     several = len({r.get("reality", "exact") for r in records}) > 1
-    lines = ["| scenario | level (b) | planner | " + ("reality | " if several else "") +
-             "episodes | success (95% CI) | actions | total time (s, ±95% CI) | "
-             "robot waited (s) | at bench rate (s) | steps/decision (median) |",
-             "|" + "---|" * (11 if several else 10)]
-    cells: dict[tuple[str, str, str, str], list[dict]] = {}  # grouped once, as summarize
+    head = ["scenario", "level (b)", "planner", *(["reality"] if several else []),
+            "episodes", "success (95% CI)", "actions", "total time (s, ±95% CI)",
+            "robot waited (s)", "at bench rate (s)", "steps/decision (median)"]
+    cells: dict = {}  # grouped once, as summarize groups them
     for r in records:
-        key = (r["scenario"], r["planner"], r["level"], r.get("reality", "exact"))
-        cells.setdefault(key, []).append(r)
+        cells.setdefault(cell(r), []).append(r)
+    rows = []
     for row in summarize(records):
         rs = cells[(row["scenario"], row["planner"], row["level"], row["reality"])]
         k, n = sum(r["success"] for r in rs), len(rs)
-        lo, hi = _wilson95(k, n)
+        lo, hi = wilson95(k, n)
         rate = rate_for(rates, row["planner"], row["scenario"])
         counted = all("decision_steps" in r for r in rs)  # records older than the steps: –
         implied = ("–" if rate is None or not counted
                    else f"{np.mean([implied_wait(r, rate) for r in rs]):.2f}")
         steps = [s for r in rs for s in r.get("decision_steps", [])]
-        reality = f"{Path(row['reality']).stem} | " if several else ""
-        lines.append(
-            f"| {row['scenario']} | {row['level']} ({row['uncertainty_b']:g}) | {row['planner']} | "
-            f"{reality}{n} | {percent(k, n)} [{100 * lo:.0f}, {100 * hi:.0f}] | "
-            f"{row['mean_actions']:.1f} | {row['mean_total_time_s']:.1f} ± "
-            f"{row['total_time_ci95_s']:.1f} | {row['mean_planning_time_s']:.2f} | {implied} | "
-            f"{f'{int(np.median(steps)):,}' if steps else '–'} |")
-    return "\n".join(lines)
+        rows.append([row["scenario"], f"{row['level']} ({row['uncertainty_b']:g})",
+                     row["planner"], *([Path(row["reality"]).stem] if several else []),
+                     f"{n}", f"{percent(k, n)} [{100 * lo:.0f}, {100 * hi:.0f}]",
+                     f"{row['mean_actions']:.1f}",
+                     f"{row['mean_total_time_s']:.1f} ± {row['total_time_ci95_s']:.1f}",
+                     f"{row['mean_planning_time_s']:.2f}", implied,
+                     f"{int(np.median(steps)):,}" if steps else "–"])
+    return markdown.table(head, rows)
 
 
 def sensitivity_rows(d: Path) -> list[dict]:
-    """Per setting directory of d (in SENSITIVITY_ORDER, then by name): its settings and,
-    per scenario, the episodes, successes and total times."""
+    """Per setting directory of d (in the order of d/ORDER_FILE, then by name): its
+    settings, planners and levels and, per scenario, the episodes, successes and total
+    times."""
     dirs = [p for p in d.iterdir() if p.is_dir() and _has_results(p)]
-    rank = {name: i for i, name in enumerate(SENSITIVITY_ORDER)}
+    order = (d / ORDER_FILE).read_text().split() if (d / ORDER_FILE).exists() else []
+    rank = {name: i for i, name in enumerate(order)}
     dirs.sort(key=lambda p: (rank.get(p.name, len(rank)), p.name))
     rows = []
     for p in dirs:
@@ -176,31 +173,40 @@ def sensitivity_rows(d: Path) -> list[dict]:
             t["times"].append(r["total_time_s"])
         settings = records[0].get("settings", {}) if records else {}
         rows.append({"name": p.name, "settings": settings, "scenarios": scenarios,
+                     "planners": {r["planner"] for r in records},
+                     "levels": {r["level"] for r in records},
                      "seeds": _seed_range(records) if records else "no seeds"})
     return rows
+
+
+def _what(rows: list[dict]) -> str:
+    """What a sensitivity study varied the settings of, from its records ('TAMPC at
+    medium')."""
+    planners = sorted({p for r in rows for p in r["planners"]})
+    levels = sorted({lv for r in rows for lv in r["levels"]})
+    return f"{', '.join(p.upper() for p in planners)} at {', '.join(levels)}"
 
 
 def sensitivity_table(rows: list[dict]) -> str:
     """One row per setting: success (95% CI) and mean total time (±95% CI) per scenario."""
     scenarios = sorted({t for r in rows for t in r["scenarios"]})
-    head = "| setting | " + " | ".join(f"{t} success (95% CI) | {t} total time (s)"
-                                       for t in scenarios) + " |"
-    lines = [head, "|" + "---|" * (1 + 2 * len(scenarios))]
+    head = ["setting", *(f"{t} {what}" for t in scenarios
+                         for what in ("success (95% CI)", "total time (s)"))]
+    lines = []
     for r in rows:
         changed = ", ".join(f"{k}={v}" for k, v in r["settings"].items())
-        label = f"{r['name']} (`{changed}`)" if changed else r["name"]
-        cells = []
+        cells = [f"{r['name']} (`{changed}`)" if changed else r["name"]]
         for t in scenarios:
             c = r["scenarios"].get(t)
             if c is None:
                 cells += ["–", "–"]
                 continue
-            lo, hi = _wilson95(c["k"], c["n"])
+            lo, hi = wilson95(c["k"], c["n"])
             times = np.array(c["times"])
             cells += [f"{c['k']}/{c['n']} [{100 * lo:.0f}, {100 * hi:.0f}]%",
-                      f"{times.mean():.1f} ± {_ci95(times):.1f}"]
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+                      f"{times.mean():.1f} ± {ci95(times):.1f}"]
+        lines.append(cells)
+    return markdown.table(head, lines)
 
 
 def plot_sensitivity(rows: list[dict], out: Path) -> Path:
@@ -218,15 +224,15 @@ def plot_sensitivity(rows: list[dict], out: Path) -> Path:
     for j, scenario in enumerate(scenarios):
         cells = [r["scenarios"].get(scenario, {"n": 0, "k": 0, "times": []}) for r in rows]
         rate = [100 * c["k"] / c["n"] if c["n"] else math.nan for c in cells]
-        ci = [_wilson95(c["k"], c["n"]) for c in cells]
+        ci = [wilson95(c["k"], c["n"]) for c in cells]
         below = [max(0.0, v - 100 * lo) for v, (lo, _) in zip(rate, ci, strict=True)]
         above = [max(0.0, 100 * hi - v) for v, (_, hi) in zip(rate, ci, strict=True)]
         axes[0, j].errorbar(x, rate, yerr=[below, above], fmt="o", capsize=3)
         times = [np.array(c["times"]) for c in cells]
         mean = [t.mean() if len(t) else math.nan for t in times]
-        err = [_ci95(t) for t in times]
+        err = [ci95(t) for t in times]
         axes[1, j].errorbar(x, mean, yerr=err, fmt="o", capsize=3, color="tab:orange")
-        axes[0, j].set_title(f"{scenario}: TAMPC at medium")
+        axes[0, j].set_title(f"{scenario}: {_what(rows)}")
         axes[0, j].set_ylabel("success rate (%)")
         axes[1, j].set_ylabel("total time (s)")
         for ax in axes[:, j]:
@@ -271,11 +277,11 @@ def report(d: Path, level: str | None = None) -> str:
     seeds = sorted({r["seeds"] for r in rows})
     commits = sorted({(p / "commit.txt").read_text().strip()[:7] for p in d.iterdir()
                       if (p / "commit.txt").exists()}) or ["?"]
-    return (f"{len(rows)} settings, TAMPC at medium, {'; '.join(seeds)}, commit "
+    return (f"{len(rows)} settings, {_what(rows)}, {'; '.join(seeds)}, commit "
             f"{', '.join(commits)}; {load_line(d)}."
             "\n\n" + sensitivity_table(rows))
 
 
-__all__ = ["ReportError", "bench_rates", "implied_wait", "load_records", "percent", "plot",
+__all__ = ["ReportError", "bench_rates", "implied_wait", "load_records", "plot",
            "plot_sensitivity", "rate_for", "report", "sensitivity_rows", "sensitivity_table",
            "study_table"]

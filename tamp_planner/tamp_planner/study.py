@@ -33,11 +33,14 @@ from typing import Any
 
 import numpy as np
 
+from . import markdown
 from .config import PlannerConfig, parse_uncertainty
-from .episode import legacy, run_episode
+from .episode import run_episode
 from .reality import load_reality
+from .records import Cell, Key, cell, key, load_results
 from .scenarios import make_scene
 from .seeds import kind
+from .stats import ci95, wilson95
 from .task import config_of
 
 RAY_OBJECT_STORE_BYTES = 256 * 2**20  #: object store of a local Ray instance (bytes). chosen.
@@ -55,9 +58,9 @@ class Job:
     settings: tuple[tuple[str, object], ...] = ()
 
     @property
-    def key(self) -> tuple[str, str, str, int, str]:
-        """Identity of the episode in results.jsonl."""
-        return (self.scenario, self.planner, self.level, self.seed, self.reality)
+    def key(self) -> Key:
+        """Identity of the episode in results.jsonl (`records.key` of its record)."""
+        return Key(self.scenario, self.planner, self.level, self.seed, self.reality)
 
 
 def config_hash(cfg: PlannerConfig) -> str:
@@ -96,28 +99,6 @@ def run_job(job: Job, nthread: int | None = None,
     return record
 
 
-def load_results(path: Path) -> list[dict]:
-    """Records of a results.jsonl; a torn last line (killed mid-write) is ignored."""
-    return parse_records(path.read_text()) if path.exists() else []
-
-
-def parse_records(text: str) -> list[dict]:
-    """The records of a results.jsonl's text, in today's names (`episode.legacy`); a torn
-    line (killed mid-write) is ignored."""
-    records = []
-    for line in text.splitlines():
-        try:
-            records.append(legacy(json.loads(line)))
-        except json.JSONDecodeError:
-            continue
-    return records
-
-
-def _key(record: dict) -> tuple[str, str, str, int, str]:
-    return (record["scenario"], record["planner"], record["level"], int(record["scene_seed"]),
-            record.get("reality", "exact"))
-
-
 Work = tuple[Job, int | None, bool]  #: (job, planning threads, keep the states)
 Done = tuple[Job, dict, list[np.ndarray]]  #: (job, record, states after each action or [])
 
@@ -134,7 +115,7 @@ def _work(work: Work) -> Done:
     return job, record, states
 
 
-def snapshot_keys(jobs: list[Job], k: int) -> set[tuple[str, str, str, int, str]]:
+def snapshot_keys(jobs: list[Job], k: int) -> set[Key]:
     """Keys of the first (lowest) k seeds of every (scenario, planner, level, reality) cell."""
     cells: dict[tuple[str, str, str, str], list[int]] = {}
     for j in jobs:
@@ -230,7 +211,7 @@ def run_jobs(jobs: list[Job], out: Path, workers: int = 1, ray_address: str | No
     Raises BackendError (on the first next()) if Ray cannot be used."""
     out.mkdir(parents=True, exist_ok=True)
     path = out / "results.jsonl"
-    done = {_key(r) for r in load_results(path)}
+    done = {key(r) for r in load_results(path)}
     todo = [j for j in jobs if j.key not in done]
     if not todo:
         return
@@ -252,11 +233,6 @@ def run_jobs(jobs: list[Job], out: Path, workers: int = 1, ray_address: str | No
             results.close()  # stops the pool or the Ray tasks still running
 
 
-def _ci95(values: np.ndarray) -> float:
-    """Half-width of the 95% confidence interval of the mean (normal approximation)."""
-    return float(1.96 * values.std(ddof=1) / math.sqrt(len(values))) if len(values) > 1 else 0.0
-
-
 def thirds(speeds: list[float]) -> tuple[float, float]:
     """Mean action speed (m/s) over the first and over the last third (rounded up) of an
     episode's actions: the adaptivity of Sec. 8.2 (fast first, slow near the target)."""
@@ -276,10 +252,9 @@ def _mean_thirds(rs: list[dict]) -> tuple[float, float]:
 def summarize(records: list[dict]) -> list[dict]:
     """Per (scenario, planner, level, reality), in order of scenario, planner, reality and
     uncertainty: episodes, success rate, mean times with 95% CI, actions, speeds."""
-    groups: dict[tuple[str, str, str, str], list[dict]] = {}
+    groups: dict[Cell, list[dict]] = {}
     for r in records:
-        key = (r["scenario"], r["planner"], r["level"], r.get("reality", "exact"))
-        groups.setdefault(key, []).append(r)
+        groups.setdefault(cell(r), []).append(r)
     rows = []
     order = sorted(groups.items(),
                    key=lambda kv: (kv[0][0], kv[0][1], kv[0][3], kv[1][0]["uncertainty_b"]))
@@ -291,7 +266,7 @@ def summarize(records: list[dict]) -> list[dict]:
             "scenario": scenario, "planner": planner, "level": level, "reality": reality,
             "uncertainty_b": rs[0]["uncertainty_b"], "episodes": len(rs),
             "success_rate": float(np.mean([r["success"] for r in rs])),
-            "mean_total_time_s": float(total.mean()), "total_time_ci95_s": _ci95(total),
+            "mean_total_time_s": float(total.mean()), "total_time_ci95_s": ci95(total),
             "mean_actions": float(np.mean([r["n_actions"] for r in rs])),
             "mean_action_speed": float(np.mean(speeds)) if speeds else 0.0,
             "speed_first_third": first, "speed_last_third": last,
@@ -313,18 +288,15 @@ def write_summary(rows: list[dict], path: Path) -> None:
 
 def markdown_table(rows: list[dict]) -> str:
     """The summary as a Markdown table."""
-    head = ("| scenario | level (b) | planner | reality | episodes | success | mean actions | "
-            "mean speed (m/s) | speed first/last third (m/s) | total time (s, ±95% CI) | "
-            "planning (s) |")
-    lines = [head, "|" + "---|" * 11]
-    for r in rows:
-        lines.append(
-            f"| {r['scenario']} | {r['level']} ({r['uncertainty_b']:g}) | {r['planner']} | "
-            f"{_reality_name(r)} | "
-            f"{r['episodes']} | {100 * r['success_rate']:.0f}% | {r['mean_actions']:.1f} | "
-            f"{r['mean_action_speed']:.2f} | {_thirds_cell(r)} | {r['mean_total_time_s']:.1f} ± "
-            f"{r['total_time_ci95_s']:.1f} | {r['mean_planning_time_s']:.1f} |")
-    return "\n".join(lines)
+    head = ["scenario", "level (b)", "planner", "reality", "episodes", "success",
+            "mean actions", "mean speed (m/s)", "speed first/last third (m/s)",
+            "total time (s, ±95% CI)", "planning (s)"]
+    return markdown.table(head, ([
+        r["scenario"], f"{r['level']} ({r['uncertainty_b']:g})", r["planner"],
+        _reality_name(r), f"{r['episodes']}", f"{100 * r['success_rate']:.0f}%",
+        f"{r['mean_actions']:.1f}", f"{r['mean_action_speed']:.2f}", _thirds_cell(r),
+        f"{r['mean_total_time_s']:.1f} ± {r['total_time_ci95_s']:.1f}",
+        f"{r['mean_planning_time_s']:.1f}"] for r in rows))
 
 
 def _reality_name(row: dict) -> str:
@@ -338,14 +310,6 @@ def _thirds_cell(row: dict) -> str:
     return "–" if math.isnan(first) else f"{first:.2f} / {last:.2f}"
 
 
-def _wilson95(successes: int, n: int) -> tuple[float, float]:
-    """95% Wilson interval of a success rate: (low, high)."""
-    if n == 0:
-        return 0.0, 0.0
-    p, z = successes / n, 1.96
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 PLOT_DODGE_B = 0.0015  #: sideways offset between a plot's lines, in units of b
@@ -369,24 +333,24 @@ def plot(rows: list[dict], out: Path) -> list[Path]:
                                  squeeze=False)
         for ax, scenario in zip(axes[0], scenarios, strict=True):
             for i, (planner, reality) in enumerate(lines):
-                cell = sorted((r for r in rows if r["scenario"] == scenario
-                               and r["planner"] == planner
-                               and r.get("reality", "exact") == reality),
-                              key=lambda r: r["uncertainty_b"])
-                if not cell:
+                points = sorted((r for r in rows if r["scenario"] == scenario
+                                 and r["planner"] == planner
+                                 and r.get("reality", "exact") == reality),
+                                key=lambda r: r["uncertainty_b"])
+                if not points:
                     continue
                 # dodged sideways, so that equal lines (MPC and UAMPC at 100%) both show
                 dx = (i - (len(lines) - 1) / 2) * PLOT_DODGE_B
-                b = [r["uncertainty_b"] + dx for r in cell]
+                b = [r["uncertainty_b"] + dx for r in points]
                 if name == "success_rate":
-                    y = [100 * r["success_rate"] for r in cell]
-                    ci = [_wilson95(round(r["success_rate"] * r["episodes"]), r["episodes"])
-                          for r in cell]
+                    y = [100 * r["success_rate"] for r in points]
+                    ci = [wilson95(round(r["success_rate"] * r["episodes"]), r["episodes"])
+                          for r in points]
                     err = [[max(0.0, v - 100 * lo) for v, (lo, _) in zip(y, ci, strict=True)],
                            [max(0.0, 100 * hi - v) for v, (_, hi) in zip(y, ci, strict=True)]]
                 else:
-                    y = [r["mean_total_time_s"] for r in cell]
-                    err = [r["total_time_ci95_s"] for r in cell]
+                    y = [r["mean_total_time_s"] for r in points]
+                    err = [r["total_time_ci95_s"] for r in points]
                 label = planner.upper() + (f" ({Path(reality).stem})" if several else "")
                 ax.errorbar(b, y, yerr=err, marker=MARKERS[i % len(MARKERS)], capsize=3,
                             label=label)
