@@ -49,7 +49,7 @@ test-slow: $(STAMP)
 # the ROS and driver tests 5 times beside a CPU hog on every core: results/load/summary.md
 load: $(STAMP)
 	@command -v stress-ng >/dev/null || { apt-get update -qq && apt-get install -y -qq stress-ng; }
-	$(PY) tests/under_load.py
+	$(PY) tests/ros/under_load.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache

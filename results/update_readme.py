@@ -5,7 +5,7 @@ from the repository root after committing a study's part):
     ...
     <!-- end report -->
 
-tests/test_report.py checks that every block equals the report of the files."""
+tests/core/test_report.py checks that every block equals the report of the files."""
 
 from __future__ import annotations
 

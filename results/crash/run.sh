@@ -3,5 +3,5 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 .venv/bin/pytest -q -m "" -o junit_family=xunit1 --junitxml=/tmp/crash.xml \
-  tests/test_crash_matrix.py "tests/test_ur5_driver.py::test_bringup_ur5_driver_killed_mid_run"
+  tests/ros/test_crash_matrix.py "tests/ros/test_ur5_driver.py::test_bringup_ur5_driver_killed_mid_run"
 .venv/bin/python results/crash/table.py /tmp/crash.xml > results/crash/table.md

@@ -67,7 +67,7 @@ class PhysicsConfig:
     """MuJoCo settings shared by the planning and the execution world."""
 
     #: Physics step h (s). chosen: the largest step whose planning error against a 1 ms
-    #: reference stays bounded (tests/test_physics_accuracy.py); speed is mostly physics.
+    #: reference stays bounded (tests/core/test_physics_accuracy.py); speed is mostly physics.
     timestep: float = 0.005
     #: tau, the period over which the variance b*||u|| of Eq. 11 accrues (s). A physics step h
     #: gets variance b*||u||*h/tau, so the spread does not depend on h. chosen: the paper does

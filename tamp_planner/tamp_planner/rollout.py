@@ -18,7 +18,7 @@ Readings made explicit here:
   `dof_M0`). For an unconstrained dof this gives exactly the velocity change mu within
   the step, also under the implicit integrator with velocity actuators: perturbing qvel
   by mu before a step and applying M*mu/h during it both change the next velocity by
-  mu*M/(M + h*kv). tests/test_rollout.py checks this equivalence on a free body.
+  mu*M/(M + h*kv). tests/core/test_rollout.py checks this equivalence on a free body.
 * Reach (`PhysicsConfig.noise_reach`, clutter only). Objects get the noise only at steps
   where the gripper's centre is within the reach of them, judged on the commanded path
   and the objects' start positions; objects out of reach stay put as real ones do.

@@ -2,7 +2,7 @@
 lines already there):
 
 - `--sets N`: `tamp calibrate` on recordings of in-process push-high episodes whose
-  execution world has a known b (the planner assumes medium), as tests/test_calibrate.py
+  execution world has a known b (the planner assumes medium), as tests/core/test_calibrate.py
   writes them, over N disjoint sets of 4 tuning seeds (0-3, 4-7, ...): the estimator's
   spread over scenes and noise draws. One line per (true b, seed set) in spread.jsonl.
 - `--mc N`: `tamp calibrate --seed 0..N-1` on the recordings the test commits
@@ -24,7 +24,7 @@ import tempfile
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[3]
-sys.path.insert(0, str(REPO / "tests"))
+sys.path.insert(0, str(REPO / "tests" / "core"))
 
 import test_calibrate  # noqa: E402
 

@@ -22,7 +22,7 @@ class ClutterTask(Task):
     #: chosen: a clutter physics step costs 6-10x a push step (up to 8 objects, ~30
     #: contacts), and with the push settings a decision took 5-20 s on 2 cores. A 10 ms step
     #: halves that; against a 1 ms reference its planning error on clutter pushes is of the
-    #: same order as 5 ms's (tests/test_physics_accuracy.py): many contacts make the outcome
+    #: same order as 5 ms's (tests/core/test_physics_accuracy.py): many contacts make the outcome
     #: chaotic at any step. I_max 3 halves it again. Noise only near the gripper: see
     #: `PhysicsConfig.noise_reach`.
     defaults = {"physics.timestep": 0.01, "physics.noise_reach": 0.15, "i_max": 3}

@@ -1,5 +1,5 @@
-"""Helpers of the crash matrix (tests/test_crash_matrix.py and the UR5 driver's cases in
-tests/test_ur5_driver.py): find a process of a running bringup, kill it at a phase of the
+"""Helpers of the crash matrix (tests/ros/test_crash_matrix.py and the UR5 driver's cases in
+tests/ros/test_ur5_driver.py): find a process of a running bringup, kill it at a phase of the
 episode, and read what its recording kept."""
 
 from __future__ import annotations

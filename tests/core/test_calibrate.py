@@ -1,11 +1,11 @@
 """`tamp calibrate`: b recovered from recordings of a cell whose true b is known, the
 same from a recording of a bridge faster than real time, and bad input refused in one line.
 
-The recordings are written as the recorder writes them (tests/test_snapshots_mcap.py's
+The recordings are written as the recorder writes them (tests/core/test_snapshots_mcap.py's
 Log, plus /tamp/cmd_vel), from in-process episodes whose execution world has the true b
 while the planner assumes medium: the poses every physics step, a plan per decision, the
 commands at 50 Hz while an action runs, the final status. Those of the known-b test are
-committed (tests/data/calibration, written by `python tests/test_calibrate.py`): an
+committed (tests/data/calibration, written by `python tests/core/test_calibrate.py`): an
 episode simulated here would differ from machine to machine (MuJoCo's contacts are
 chaotic at the last bit), and so would its b.
 """
@@ -31,7 +31,7 @@ from tamp_planner.world import World
 SEEDS = (0, 1, 2, 3)  #: tuning seeds
 TRUE_B = (0.05, 0.1)
 #: the committed recordings of in-process episodes on SEEDS at each TRUE_B (`write_fixtures`)
-FIXTURES = Path(__file__).with_name("data") / "calibration"
+FIXTURES = Path(__file__).resolve().parents[1] / "data" / "calibration"
 #: true b -> the band of b that `tamp calibrate --seed 0..19` gives on FIXTURES (0.0672 to
 #: 0.0867, and 0.1105 to 0.1298: results/calibration/spread/mc.jsonl), widened by half its
 #: width each side for another machine's rounding

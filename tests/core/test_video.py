@@ -30,7 +30,7 @@ from tamp_planner.render import (
 from tamp_planner.scenarios import make_scene
 from tamp_planner.world import World
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 

@@ -3,7 +3,7 @@
 Every input either works or is refused with one line naming the problem (a SceneError or
 CalibrationError; exit 2 with one line on stderr from a command line), never a traceback.
 Hypothesis draws the cases (random seeds: a failure prints the case that reproduces it);
-each test prints how many it tried (`pytest -s tests/test_fuzz_inputs.py`). Then the three
+each test prints how many it tried (`pytest -s tests/ros/test_fuzz_inputs.py`). Then the three
 reported bugs (random bytes, deep nesting, a YAML typo) through the real command lines.
 """
 
@@ -39,7 +39,7 @@ from tamp_ur5_driver.calibration import (
     parse_calibration,
 )
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT / "bringup_scripts") not in sys.path:
     sys.path.insert(0, str(ROOT / "bringup_scripts"))
 import bringup  # noqa: E402

@@ -13,7 +13,7 @@ from tamp_planner.cli import main
 from tamp_planner.report import ReportError, implied_wait, rate_for, report
 from tamp_planner.stats import percent
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _record(seed: int, success: bool, total: float, **kw: object) -> dict:

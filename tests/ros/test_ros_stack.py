@@ -30,7 +30,7 @@ from tamp_planner.ros import interface
 from tamp_planner.scenarios import make_scene
 from tamp_planner.topics import status_values
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 BRINGUP = [sys.executable, str(ROOT / "bringup_scripts" / "bringup.py")]
 PLANNER = [sys.executable, "-m", "tamp_planner.ros.planner_node"]
 BRIDGE = [sys.executable, "-m", "tamp_sim_bridge.bridge_node"]

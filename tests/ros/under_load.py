@@ -8,7 +8,7 @@ run's failures and the stop latencies the tests record
 (`record_property`: speedStop after silence, the gripper's hold, the RTDE watchdog after a
 driver SIGKILL, the bridge's watchdog, the planner's SIGKILL), idle beside loaded.
 
-Run: .venv/bin/python tests/under_load.py [--runs 5] [--idle 1] [--pairs 1] [--out results/load]
+Run: .venv/bin/python tests/ros/under_load.py [--runs 5] [--idle 1] [--pairs 1] [--out results/load]
 Writes OUT/runs.jsonl (one line per run, appended as each ends) and OUT/summary.md.
 Exit 0 when every run passed, 1 when one failed, 2 on bad arguments or no stress-ng.
 """
@@ -27,10 +27,10 @@ import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
-FILES = ["tests/test_ur5_driver.py", "tests/test_ros_stack.py", "tests/test_sim_bridge.py",
-         "tests/test_recording.py", "tests/test_record_replay.py"]
-PAIR_FILES = ["tests/test_ur5_driver.py"]  #: run twice at once by --pairs
+ROOT = Path(__file__).resolve().parents[2]
+FILES = [f"tests/ros/test_{name}.py" for name in ("ur5_driver", "ros_stack", "sim_bridge",
+                                                  "recording", "record_replay")]
+PAIR_FILES = ["tests/ros/test_ur5_driver.py"]  #: run twice at once by --pairs
 PAIR_GAP_S = 2.0  #: the second run of a pair starts this long after the first
 
 

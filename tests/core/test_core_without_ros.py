@@ -1,5 +1,5 @@
-"""The house rules, checked: the core never imports ROS, and nothing outside the task
-modules asks which task a scene is."""
+"""The house rules, checked: the core never imports ROS (nor do the core's tests), nothing
+outside the task modules asks which task a scene is, and the core has no import circle."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from pathlib import Path
 
 import tamp_planner
 
-BLOCKER = """
+BLOCK = """
 import sys
 class Block:
     def find_spec(self, name, path=None, target=None):
@@ -19,6 +19,8 @@ class Block:
                     'visualization_msgs', 'diagnostic_msgs', 'builtin_interfaces'):
             raise ImportError('blocked ROS import: ' + name)
 sys.meta_path.insert(0, Block())
+"""
+BLOCKER = BLOCK + """
 try:
     import rclpy
     sys.exit('the blocker let rclpy through')
@@ -151,3 +153,29 @@ def test_the_core_has_no_import_circle() -> None:
     assert "tamp_planner.task" in graph["tamp_planner.world"]  # the check sees an edge
     assert _cycles(graph) == []
     assert _cycles({"a": {"b"}, "b": {"a"}, "c": set()}) == [["a", "b"]]
+
+
+#: the roots of what a core test must not import, lazily or not
+ROS_ROOTS = ("rclpy", "rostools", "tamp_planner.ros.interface", "tamp_planner.ros.planner_node",
+             "tamp_sim_bridge.bridge_node", "tamp_ur5_driver.driver_node")
+
+
+def test_the_cores_tests_need_no_ros() -> None:
+    """tests/core is collected (every module and conftest imported) with ROS blocked, and
+    none of its tests imports ROS inside a function either: they run where only the core's
+    dependencies are installed."""
+    root = Path(__file__).resolve().parents[2]
+    collect = ("import pytest; sys.exit(pytest.main(['--collect-only', '-q', '-p', "
+               "'no:cacheprovider', 'tests/core']))")
+    out = subprocess.run([sys.executable, "-c", BLOCK + collect], capture_output=True,
+                         text=True, timeout=300, cwd=root)
+    assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
+    assert " tests collected" in out.stdout or " test collected" in out.stdout
+    lazy = []
+    for path in (root / "tests" / "core").glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            lazy += [f"{path.name}:{node.lineno} {n}" for n in names
+                     if n.startswith(ROS_ROOTS) or n.split(".")[0].endswith("_msgs")]
+    assert lazy == []

@@ -67,7 +67,7 @@ from tamp_ur5_driver.mocap import BodyPose, MocapStream
 from tamp_ur5_driver.robotiq import opening, speed_register
 from tamp_ur5_driver.runtime import Backoff, CaptureClock, Health
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DRIVER = [sys.executable, "-m", "tamp_ur5_driver.driver_node"]
 BRINGUP = [sys.executable, str(ROOT / "bringup_scripts" / "bringup.py")]
 DIAGNOSTICS = "/ur5/diagnostics"

@@ -25,7 +25,7 @@ from crash import NAMED, SIGNALS, STILL, child_pid, decode, planar_speed, still_
 from rostools import Probe, bringup_domain, ros_env
 from tamp_planner.ros import interface
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 BRINGUP = [sys.executable, str(ROOT / "bringup_scripts" / "bringup.py")]
 #: push-high seed 1 (a tuning seed): about five actions, so there is a settling phase
 #: mid-run (a one-action push-low episode can end before any)

@@ -1,5 +1,5 @@
 """Two test runs side by side on one machine: each has its own loopback address for the
-protocol fakes (tests/fakes/_net.py) and its own ROS domain ids (tests/rostools.py), and
+protocol fakes (tests/ros/fakes/_net.py) and its own ROS domain ids (tests/ros/rostools.py), and
 neither takes the domain of a bringup running beside them."""
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from fakes._net import HOST, TCP_PORTS, candidate_hosts, pick_host
 
 from rostools import QUIET_S, DomainAllocator, bringup_domain, ros_domain, ros_env
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT / "bringup_scripts") not in sys.path:
     sys.path.insert(0, str(ROOT / "bringup_scripts"))
 from bringup import DOMAIN_IDS, DomainLock  # noqa: E402

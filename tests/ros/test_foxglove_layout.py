@@ -16,11 +16,11 @@ import pytest
 
 from tamp_planner.ros import interface
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 LAYOUT = REPO / "docs" / "foxglove_layout.json"
 BODY_TOPIC = re.compile(r"^/optitrack/[^/]+/pose$")
 #: topic -> message type of what a run's MCAP holds (bodies: /optitrack/<body>/pose): the
-#: stack's topic table, to which the recorder subscribes up front (tests/test_recording.py)
+#: stack's topic table, to which the recorder subscribes up front (tests/ros/test_recording.py)
 RECORDED = {t.name: t.type_name.replace("/msg/", "/") for t in interface.FIXED_TOPICS}
 #: /tamp/status keys the layout reads, and the planner node's code that sets them
 STATUS_KEYS = ("decision_time_s", "chosen_speed")

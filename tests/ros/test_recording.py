@@ -21,7 +21,7 @@ from rclpy.time import Time
 from rostools import bringup_domain, ros_env
 from tamp_planner.ros.markers import status_msg
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT / "bringup_scripts") not in sys.path:
     sys.path.insert(0, str(ROOT / "bringup_scripts"))
 from recording_check import CMD_VEL, PLAN, STATUS, check_recording, read_run  # noqa: E402

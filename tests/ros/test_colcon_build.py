@@ -25,7 +25,7 @@ from geometry_msgs.msg import PoseStamped
 
 from rostools import START_TIMEOUT_S, Probe, ros_env
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 WORKSPACE_SRC = REPO / "ros_ws" / "src"
 COLCON = Path(sys.executable).parent / "colcon"
 PACKAGES = ("tamp_planner", "tamp_sim_bridge", "tamp_ur5_driver")
