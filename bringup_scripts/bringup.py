@@ -38,7 +38,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
+
+from tamp_planner.cliargs import OneLineParser
 
 if __package__:
     from .record import ERROR, HEARD, STOPPING, spawn_recorder, stop_recorder
@@ -56,15 +58,10 @@ RECORD_WAIT_S = 15.0
 PLANNERS = ("tampc", "uampc", "mpc")
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:
-        one_line = message.replace("\n", "\\n")  # an argument's newline stays on one line
-        self.exit(2, f"bringup: error: {one_line}\n")
-
-
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     """The command line."""
-    p = _Parser(description="Run one pushing episode over ROS 2, recorded to MCAP.")
+    p = OneLineParser(tool="bringup",
+                      description="Run one pushing episode over ROS 2, recorded to MCAP.")
     p.add_argument("--robot", choices=("sim", "ur5"), default="sim")
     p.add_argument("--scenario", "--task", dest="scenario", default="push-high",
                    help="scene generator (default push-high; --task: its old name)")

@@ -28,6 +28,8 @@ from mcap.exceptions import EndOfFile, InvalidMagic, McapError, UnsupportedCompr
 from mcap.records import Channel, Header, Message, Schema
 from mcap.stream_reader import StreamReader
 
+from tamp_planner.cliargs import OneLineParser, fail
+
 if __package__:
     from .mcap_profile import qos_from_yaml, resolve_message_class
 else:
@@ -264,16 +266,8 @@ def play(reader: MessageReader, player: _Player, rate: float) -> None:
 # command line
 # --------------------------------------------------------------------------------------------
 
-class _Parser(argparse.ArgumentParser):
-    """ArgumentParser whose errors are one line on stderr and exit code 2."""
-
-    def error(self, message: str) -> NoReturn:
-        _fail(message)
-
-
 def _fail(reason: str) -> NoReturn:
-    print(f"replay.py: error: {reason}", file=sys.stderr, flush=True)
-    sys.exit(2)
+    fail("replay.py", reason)
 
 
 def _warn(text: str) -> None:
@@ -282,7 +276,8 @@ def _warn(text: str) -> None:
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     """Parse and check the command line (bad flags exit 2)."""
-    parser = _Parser(description="Replay an MCAP file recorded by record.py or rosbag2.")
+    parser = OneLineParser(tool="replay.py",
+                           description="Replay an MCAP file recorded by record.py or rosbag2.")
     parser.add_argument("log", help="the .mcap file")
     parser.add_argument("--rate", type=float, default=1.0,
                         help="speed factor (2 = twice as fast); 0 = as fast as possible")

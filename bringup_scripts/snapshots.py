@@ -24,7 +24,6 @@ Exit status: 0 written; 2 a missing or unreadable file, a bad scene, or no decis
 
 from __future__ import annotations
 
-import argparse
 import math
 import os
 import sys
@@ -36,6 +35,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 
+from tamp_planner.cliargs import OneLineParser, fail
 from tamp_planner.recording import Recording as McapFile
 from tamp_planner.topics import (
     FINAL,
@@ -253,19 +253,14 @@ def render_video(mcap: Path, scene_file: Path, path: Path) -> int:
     return write_video(world, timeline(world, rec, f"{mcap.name}: {world.scene.name}"), path)
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:
-        _fail(message)
-
-
 def _fail(reason: str) -> NoReturn:
-    print(f"snapshots.py: error: {reason}", file=sys.stderr, flush=True)
-    sys.exit(2)
+    fail("snapshots.py", reason)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Render the snapshots of the run named on the command line."""
-    p = _Parser(description="Render a recorded run (MCAP) as PNG snapshots and/or a video.")
+    p = OneLineParser(tool="snapshots.py",
+                      description="Render a recorded run (MCAP) as PNG snapshots and/or a video.")
     p.add_argument("mcap", type=Path, help="the run's .mcap file")
     p.add_argument("--scene", type=Path, help="scene YAML (default: RUN.scene.yaml beside it)")
     p.add_argument("--out", type=Path, metavar="DIR", help="write the PNG snapshots here")

@@ -1,33 +1,15 @@
 """`tamp calibrate`: the noise slope b of a cell, from its own recordings.
 
-From each executed action of a recorded run (bringup's MCAP, of the sim bridge or of the
-real driver): the observed state at rest before it (the poses when the planner decided,
-averaged over 0.1 s), the gripper's motion as the robot reported it (`/ur5/tool_pose`
-and the fingers at 120 Hz, turned into the velocity commands that reproduce it: what the
-arm really did, with its latency, its controller's lag, and an execution side that fell
-behind real time; the commands as sent missed those, and a bridge that dropped 0.3 s of
-sim time under load biased b up), and the observed state at rest after it (the poses at
-the next decision, or at the end). Actions where the target leaves the table, observed
-or predicted, are left out: a falling object's scatter is not Eq. 11's (nor are the
-rollouts that drop it, in the model's scatter). The planning world predicts the action
-from the state before along that gripper motion: deterministically (the residual r is
-observed minus predicted, the target's x, y) and with K noisy rollouts of the planner's
-noise model (Eq. 10-11) on the objects only (the gripper's own noise is already in its
-recorded motion: counting it again found 0.065 for a true 0.1) at each slope of a small
-grid (the same random numbers at every slope), whose sample covariances S(b) give the
-model's scatter, interpolated in b (`model_cov`; not scaled from one b: friction absorbs
-weak noise, so the scatter grows faster than linearly in b, and a linear scaling from b
-= 0.1 found 0.034 for a true 0.05). The model says r ~ N(0, S(b) + R), R the motion-
-capture noise of the two averaged rest poses (estimated from their jitter in the same
-recordings). b is the maximum of that likelihood over all actions. Its 95% interval
-spans both the profile interval (the log-likelihood within 1.92 of the top) and the
-bootstrap percentile interval over the actions, which also widens where the residuals
-scatter unlike the model says (and for the Monte Carlo error of S).
-
-How well the model fits: the actions are binned by their speed and b is fitted per bin.
-If the per-bin intervals all hold the overall b, the scatter grows with ||u|| as the
-model says; otherwise the verdict says which speeds scatter more or less than it. A plot
-of observed against predicted scatter by speed goes beside the result."""
+Per executed action of a recording (on the cell's clock, `_cell_clock`): the target's rest
+pose before it, the gripper's motion as the robot reported it (turned into the commands
+that reproduce it), and the rest pose after. The planning world predicts the action
+deterministically (the residual r, (2,) m) and with noisy rollouts on the objects only at
+each slope of SCATTER_B (the model's scatter S(b), interpolated in b). The model says
+r ~ N(0, S(b) + R), R the motion-capture noise of the rest poses; b maximizes that
+likelihood over all actions, its 95% interval joins the profile and bootstrap intervals,
+and a fit per speed bin gives the verdict. Actions that leave the table are left out.
+Why each of these readings: docs/calibration.md ("How `tamp calibrate` reads the
+recordings")."""
 
 from __future__ import annotations
 

@@ -20,6 +20,7 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from .cliargs import OneLineParser
 from .config import TIME_LIMIT_S, UNCERTAINTY_LEVELS, parse_uncertainty
 from .episode import EpisodeResult, run_episode
 from .planners import PLANNERS
@@ -27,14 +28,6 @@ from .scenarios import SCENARIOS, make_scene
 from .scene import Scene, SceneError, load_scene
 from .seeds import EVALUATION_FIRST
 from .task import config_of
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse that prints a one-line reason and exits 2 on bad flags."""
-
-    def error(self, message: str) -> None:
-        one_line = message.replace("\n", "\\n")  # an argument's newline stays on one line
-        self.exit(2, f"tamp: error: {one_line}\n")
 
 
 def _seed(text: str) -> int:
@@ -81,8 +74,9 @@ def _setting(text: str) -> tuple[str, object]:
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="tamp", description="Task-adaptive pushing: planning core commands.")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    p = OneLineParser(prog="tamp", tool="tamp",
+                      description="Task-adaptive pushing: planning core commands.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     sc = sub.add_parser("scene", help="print a generated scene as YAML")
     sc.add_argument("--scenario", "--task", dest="scenario", required=True,
                     choices=sorted(SCENARIOS), help="the scene generator (--task: its old name)")

@@ -69,23 +69,16 @@ class PhysicsConfig:
     #: Physics step h (s). chosen: the largest step whose planning error against a 1 ms
     #: reference stays bounded (tests/core/test_physics_accuracy.py); speed is mostly physics.
     timestep: float = 0.005
-    #: tau, the period over which the variance b*||u|| of Eq. 11 accrues (s). A physics step h
-    #: gets variance b*||u||*h/tau, so the spread does not depend on h. chosen: the paper does
-    #: not give its step. Scanned on push-high seeds 0-9 at medium uncertainty with TAMPC:
-    #: tau = 0.1 s let single fast pushes cross the strip (1 drop in 10), 0.025 s dropped 4 in
-    #: 10 even with slow pushes, 0.05 s gave 10 of 10 with slow pushes on the strip while
-    #: push-low still took one fast push.
+    #: tau, the period over which the variance b*||u|| of Eq. 11 accrues (s): a physics step
+    #: h gets variance b*||u||*h/tau, so the spread does not depend on h. chosen (the paper
+    #: gives no step): docs/results.md ("How the chosen constants were chosen")
     noise_period: float = 0.05
     #: r in ||u|| = ||(vx, vy, r*yaw_rate, finger_rate)||: the yaw rate enters the noise as the
-    #: speed of the fingertips (m). chosen: the paper's ||u|| mixes m/s and rad/s; counting
-    #: 1 rad/s like 1 m/s let a slow push with a turning gripper shake the object off.
+    #: speed of the fingertips (m). chosen: docs/results.md ("How the chosen constants ...")
     noise_yaw_radius: float = 0.075
     #: Objects get the noise only while the gripper's centre is within this distance (m) of
     #: them (plus their footprint radius); None = every object at every step, as Eq. 11 reads.
-    #: chosen: None for the push tasks (their one object is the pushed one); 0.15 for clutter
-    #: (TASK_DEFAULTS): with every object noisy, untouched objects random-walked off the table
-    #: (10 actions at 0.2 m/s: 4.7 cm median, 14 cm at the 95th percentile), which a real
-    #: object at rest does not do; that was most of TAMPC's clutter failures.
+    #: chosen: None for push, 0.15 for clutter: docs/results.md ("How the chosen constants ...")
     noise_reach: float | None = None
     #: Constraint solver iterations. chosen: contacts here are few and simple.
     solver_iterations: int = 30

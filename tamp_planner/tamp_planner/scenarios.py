@@ -92,26 +92,16 @@ def push_low(seed: int) -> Scene:
     return _push_scene(seed, "push-low", LOW_WIDTH, LOW_GOAL, LOW_RADIUS)
 
 
-#: Fig. 8 (top), the changing environment: push-low's wide table (1.0 x 0.6 m, the object
-#: starting 0.1 m from its lower edge) with push-high's 0.25 m strip leaving its far edge,
-#: and push-high's 4 cm goal 0.15 m before the strip's end. The strip's length beyond the
-#: edge and the goal's depth into it (m) are chosen for the fast-then-slow of Fig. 8: the
-#: push is then ~0.85 m, so Alg. 2's 4-action candidate runs at ~0.43 m/s, which the wide
-#: part tolerates (push-low pushes at ~0.6 m/s) for the ~0.5 m before the strip, while on
-#: the strip the rest (<= 0.45 m) leaves slow candidates (10 actions: <= 0.09 m/s). A goal
-#: 0.5 m deep made the first pushes faster (0.5-0.6 m/s) but TAMPC dropped 2 of seeds 0-9 at
-#: medium uncertainty (0.35 m: none); a shallower goal would leave little slow pushing.
+#: Fig. 8 (top), the changing environment: push-low's wide table with push-high's 0.25 m
+#: strip leaving its far edge, push-high's 4 cm goal in it. The strip's length beyond the
+#: edge and the goal's depth into it (m). chosen: docs/results.md ("Why the Fig. 8 tables")
 CHANGING_STRIP_LENGTH, CHANGING_GOAL_DEPTH = 0.5, 0.35
 #: How far (m) the strip reaches into the wide part. chosen: more than twice the safe margin,
 #: so that the two rectangles' safe zones overlap and the safe zone has no gap there.
 CHANGING_OVERLAP = 0.2
-#: Fig. 8 (bottom), the L: a first arm along +y (the 0.6 m table length, the start 0.1 m from
-#: its lower end) and a second arm leaving its far end to the right, both push-high's 0.25 m
-#: strip, with push-high's 4 cm goal 0.15 m before the second arm's end. Its length beyond
-#: the first arm (m) is chosen: 0.45 m gives ~1 m of gripper path with the turn (the 10-action
-#: candidate at ~0.2 m/s, about what push-high's strip tolerates), and Fig. 8's L is wider
-#: than tall. 0.3 m arms (tried, with a 5 cm goal) gave TAMPC the same 5 of 6 successes
-#: (seeds 0-5, medium) with faster pushes up the first arm.
+#: Fig. 8 (bottom), the L: a first arm along +y and a second leaving its far end to the
+#: right, both push-high's strip, its goal 0.15 m before the second arm's end. The second
+#: arm's length beyond the first (m). chosen: docs/results.md ("Why the Fig. 8 tables")
 L_ARM, L_GOAL_FROM_END = 0.45, 0.15
 
 
