@@ -16,26 +16,23 @@ from __future__ import annotations
 
 import argparse
 import os
-import struct
 import sys
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, BinaryIO, NamedTuple, NoReturn
+from typing import Any, NoReturn
 
-from mcap.exceptions import EndOfFile, InvalidMagic, McapError, UnsupportedCompressionError
-from mcap.records import Channel, Header, Message, Schema
-from mcap.stream_reader import StreamReader
+from mcap.exceptions import UnsupportedCompressionError
 
 from tamp_planner.cliargs import OneLineParser, fail
+from tamp_planner.recording import MCAP_MAGIC, ChannelInfo, RecordedMessage, Recording
 
 if __package__:
     from .mcap_profile import qos_from_yaml, resolve_message_class
 else:
     from mcap_profile import qos_from_yaml, resolve_message_class
 
-MCAP_MAGIC = b"\x89MCAP0\r\n"
 REPLAY_DEPTH = 100  # keep-last depth when the recorded history is unknown (remote endpoints)
 CLOCK_TOPIC = "/clock"
 
@@ -44,48 +41,10 @@ class ReplayError(Exception):
     """The file cannot be replayed at all (missing, not MCAP, unsupported compression)."""
 
 
-class RecordedMessage(NamedTuple):
-    """One message as stored: topic, schema name, offered QoS YAML, log time (ns), CDR bytes."""
-
-    topic: str
-    schema_name: str
-    qos_yaml: str
-    log_time_ns: int
-    data: bytes
-
-
-class ChannelInfo(NamedTuple):
-    """What a channel says about its topic."""
-
-    topic: str
-    schema_name: str
-    qos_yaml: str
-
-
-class _ExactFile:
-    """File wrapper whose ``read(n)`` returns exactly ``n`` bytes or raises ``EndOfFile``.
-
-    mcap's ``ReadDataStream`` accepts short reads, so a record cut off by a kill would be
-    returned with truncated data; this wrapper turns every short read into end-of-file, and
-    refuses lengths beyond the end of the file without allocating them.
-    """
-
-    def __init__(self, handle: BinaryIO) -> None:
-        self._handle = handle
-        self._size = os.fstat(handle.fileno()).st_size
-
-    def read(self, length: int) -> bytes:
-        if length > self._size - self._handle.tell():
-            raise EndOfFile()
-        data = self._handle.read(length)
-        if len(data) != length:
-            raise EndOfFile()
-        return data
-
-
 @dataclass
 class MessageReader:
-    """Iterable over the messages of an MCAP file, in file order, tolerant of truncation.
+    """Iterable over the messages of an MCAP file as stored, in file order, tolerant of
+    truncation (`tamp_planner.recording.Recording.raw`).
 
     After (or during) iteration: ``truncated`` is True when the file ended (or was damaged)
     before its footer, ``damage`` says what was found, ``channels`` maps channel id to
@@ -121,48 +80,20 @@ class MessageReader:
         """Read the whole file once without yielding; return the selected channels."""
         for _ in self._iterate(with_messages=False):
             pass
-        return {cid: info for cid, info in self.channels.items() if self._selected(info.topic)}
-
-    def _selected(self, topic: str) -> bool:
-        return self.topics is None or topic in self.topics
+        return {cid: info for cid, info in self.channels.items()
+                if self.topics is None or info.topic in self.topics}
 
     def _iterate(self, with_messages: bool) -> Iterator[RecordedMessage]:
-        self.truncated, self.damage = False, ""
-        schemas: dict[int, Schema] = {}
-        with open(self.path, "rb") as handle:
-            records = StreamReader(_ExactFile(handle), validate_crcs=True).records
-            try:
-                for record in records:
-                    message = self._handle(record, schemas)
-                    if message is not None and with_messages:
-                        yield message
-            except UnsupportedCompressionError as err:
-                raise ReplayError(f"{self.path}: {err}") from None
-            except InvalidMagic:  # the magic after the footer is missing or wrong
-                self.truncated, self.damage = True, "bad trailing magic"
-            except (McapError, ValueError, struct.error) as err:
-                self.truncated = True
-                self.damage = "file ends before its footer" if isinstance(
-                    err, EndOfFile) else f"damaged record: {err}"
-
-    def _handle(self, record: Any, schemas: dict[int, Schema]) -> RecordedMessage | None:
-        """Track schemas/channels; turn a selected Message record into a RecordedMessage."""
-        if isinstance(record, Message):
-            info = self.channels.get(record.channel_id)
-            if info is None or not self._selected(info.topic):
-                return None
-            return RecordedMessage(info.topic, info.schema_name, info.qos_yaml,
-                                   record.log_time, bytes(record.data))
-        if isinstance(record, Schema):
-            schemas[record.id] = record
-        elif isinstance(record, Channel):
-            schema = schemas.get(record.schema_id)
-            self.channels[record.id] = ChannelInfo(
-                record.topic, schema.name if schema else "",
-                record.metadata.get("offered_qos_profiles", ""))
-        elif isinstance(record, Header):
-            self.profile = record.profile
-        return None
+        recording = Recording(self.path)
+        try:
+            for message in recording.raw(self.topics):
+                if with_messages:
+                    yield message
+        except UnsupportedCompressionError as err:
+            raise ReplayError(f"{self.path}: {err}") from None
+        finally:
+            self.truncated, self.damage = recording.truncated, recording.damage
+            self.profile, self.channels = recording.profile, recording.channels
 
 
 def read_messages(path: str | os.PathLike[str],
