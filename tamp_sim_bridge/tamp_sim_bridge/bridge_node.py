@@ -36,6 +36,7 @@ from tamp_planner.ros.interface import (
     GRIPPER_CMD,
     JOINT_STATES,
     SENSOR_QOS,
+    STAMP_TOLERANCE_S,
     TOOL_POSE,
     body_topic,
     joint_state_msg,
@@ -168,7 +169,10 @@ class SimBridge(Node):
     def _on_cmd_vel(self, msg: TwistStamped) -> None:
         t = msg.twist
         twist = (t.linear.x, t.linear.y, t.angular.z)
-        late = stamp_problem(msg.header.stamp, self._clock_s())
+        # the tolerance is wall time: off real time, the sender's /clock may lag as many
+        # seconds of sim time as R times its wall-clock lag (a busy executor)
+        late = stamp_problem(msg.header.stamp, self._clock_s(),
+                             STAMP_TOLERANCE_S * max(1.0, self.params.real_time_factor))
         if msg.header.frame_id not in ("", FRAME):
             self._reject(f"cmd_vel in frame {msg.header.frame_id!r}, expected {FRAME!r}")
             twist = (0.0, 0.0, 0.0)

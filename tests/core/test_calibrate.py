@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 from test_snapshots_mcap import T0, TYPES, Log, S, _header
 
-from bringup_scripts import mcap_profile
+from tamp_bringup import mcap_profile
 from tamp_planner.cli import main
 from tamp_planner.episode import run_episode
 from tamp_planner.reality import Reality

@@ -72,7 +72,7 @@ def test_no_task_name_tests_outside_the_task_modules() -> None:
     roots = [Path(tamp_planner.__file__).parent]
     repo = roots[0].parents[1]
     roots += [repo / "tamp_sim_bridge" / "tamp_sim_bridge",
-              repo / "tamp_ur5_driver" / "tamp_ur5_driver", repo / "bringup_scripts"]
+              repo / "tamp_ur5_driver" / "tamp_ur5_driver", repo / "tamp_bringup" / "tamp_bringup"]
     found = []
     for root in roots:
         for path in root.rglob("*.py"):

@@ -16,15 +16,13 @@ import numpy as np
 import pytest
 from PIL import Image
 
-REPO = Path(__file__).resolve().parents[2]
-if str(REPO) not in sys.path:
-    sys.path.insert(0, str(REPO))
+from tamp_bringup import mcap_profile, snapshots
+from tamp_planner.episode import run_episode
+from tamp_planner.render import HEIGHT, Snapshots
+from tamp_planner.scenarios import make_scene
+from tamp_planner.world import World
 
-from bringup_scripts import mcap_profile, snapshots  # noqa: E402
-from tamp_planner.episode import run_episode  # noqa: E402
-from tamp_planner.render import HEIGHT, Snapshots  # noqa: E402
-from tamp_planner.scenarios import make_scene  # noqa: E402
-from tamp_planner.world import World  # noqa: E402
+REPO = Path(__file__).resolve().parents[2]
 
 T0 = 1_700_000_000_000_000_000  #: log time (ns) of the recording's start
 S = 1_000_000_000  #: one second (ns)

@@ -13,7 +13,9 @@ import imageio.v2 as imageio
 import imageio_ffmpeg
 import numpy as np
 import pytest
+from test_snapshots_mcap import T0, Log, S
 
+from tamp_bringup import snapshots
 from tamp_planner.cli import main
 from tamp_planner.render import (
     END_HOLD_S,
@@ -31,12 +33,6 @@ from tamp_planner.scenarios import make_scene
 from tamp_planner.world import World
 
 REPO = Path(__file__).resolve().parents[2]
-if str(REPO) not in sys.path:
-    sys.path.insert(0, str(REPO))
-
-from test_snapshots_mcap import T0, Log, S  # noqa: E402
-
-from bringup_scripts import snapshots  # noqa: E402
 
 HOLD = round(END_HOLD_S * VIDEO_FPS)  #: frames of the held end
 

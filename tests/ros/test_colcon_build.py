@@ -28,10 +28,12 @@ from rostools import START_TIMEOUT_S, Probe, ros_env
 REPO = Path(__file__).resolve().parents[2]
 WORKSPACE_SRC = REPO / "ros_ws" / "src"
 COLCON = Path(sys.executable).parent / "colcon"
-PACKAGES = ("tamp_planner", "tamp_sim_bridge", "tamp_ur5_driver")
+PACKAGES = ("tamp_planner", "tamp_sim_bridge", "tamp_ur5_driver", "tamp_bringup")
 SCRIPTS = {"tamp_planner": ["tamp", "tamp-planner-node"],  #: console scripts of each setup.py
            "tamp_sim_bridge": ["tamp-sim-bridge"],
-           "tamp_ur5_driver": ["tamp-ur5-driver"]}
+           "tamp_ur5_driver": ["tamp-ur5-driver"],
+           "tamp_bringup": ["tamp-bringup", "tamp-record", "tamp-recording-check",
+                            "tamp-replay", "tamp-snapshots", "tamp-soak-report"]}
 PYTHON = f"python{sys.version_info.major}.{sys.version_info.minor}"
 BUILD_TIMEOUT_S = 300.0
 TOOL_POSE, FRAME = "/ur5/tool_pose", "table"  #: the topic contract of docs/ros.md's table

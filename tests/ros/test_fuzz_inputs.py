@@ -29,6 +29,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from rostools import ros_env
+from tamp_bringup import bringup
 from tamp_planner import cli
 from tamp_planner.scenarios import make_scene
 from tamp_planner.scene import Scene, SceneError, load_scene, scene_from_dict
@@ -40,9 +41,6 @@ from tamp_ur5_driver.calibration import (
 )
 
 ROOT = Path(__file__).resolve().parents[2]
-if str(ROOT / "bringup_scripts") not in sys.path:
-    sys.path.insert(0, str(ROOT / "bringup_scripts"))
-import bringup  # noqa: E402
 
 EXAMPLE_CALIBRATION = ROOT / "tamp_ur5_driver" / "config" / "calibration.example.yaml"
 BIN = Path(sys.executable).parent

@@ -14,12 +14,10 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
-if str(REPO) not in sys.path:
-    sys.path.insert(0, str(REPO))
+from rostools import Starter, ros_domain, ros_env
+from tamp_bringup import mcap_profile, replay
 
-from bringup_scripts import mcap_profile, replay  # noqa: E402
-from rostools import Starter, ros_domain, ros_env  # noqa: E402
+REPO = Path(__file__).resolve().parents[2]
 
 RECORD = REPO / "bringup_scripts" / "record.py"
 REPLAY = REPO / "bringup_scripts" / "replay.py"

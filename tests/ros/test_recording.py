@@ -19,12 +19,10 @@ from rclpy.serialization import serialize_message
 from rclpy.time import Time
 
 from rostools import bringup_domain, ros_env
+from tamp_bringup.recording_check import CMD_VEL, PLAN, STATUS, check_recording, read_run
 from tamp_planner.ros.markers import status_msg
 
 ROOT = Path(__file__).resolve().parents[2]
-if str(ROOT / "bringup_scripts") not in sys.path:
-    sys.path.insert(0, str(ROOT / "bringup_scripts"))
-from recording_check import CMD_VEL, PLAN, STATUS, check_recording, read_run  # noqa: E402
 
 BRINGUP = [sys.executable, str(ROOT / "bringup_scripts" / "bringup.py")]
 SEEDS = range(10)  #: tuning seeds: nothing here is reported as a result

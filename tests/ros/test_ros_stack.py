@@ -118,9 +118,10 @@ def test_bringup_three_times_faster_than_real_time_is_whole_and_calibrates(
     assert done.returncode == 0, done.stdout + done.stderr
     summary = json.loads(done.stdout.strip().splitlines()[-1])
     assert summary["success"] and summary["recording"] == [] and summary["n_actions"] >= 1
+    ignored = [line for line in done.stderr.splitlines() if "ignored cmd_vel" in line]
+    assert ignored == []
     exit_line = next(line for line in done.stderr.splitlines() if "commands clamped" in line)
     assert " 0 ignored," in exit_line, exit_line
-    assert "ignored cmd_vel" not in done.stderr
     # the commands are stamped in sim time, which the recording's /clock carries
     clock, stamps = [], []
     with mcap.open("rb") as f:

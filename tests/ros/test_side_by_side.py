@@ -7,7 +7,6 @@ from __future__ import annotations
 import ipaddress
 import os
 import socket
-import sys
 import tempfile
 from pathlib import Path
 
@@ -15,11 +14,9 @@ import pytest
 from fakes._net import HOST, TCP_PORTS, candidate_hosts, pick_host
 
 from rostools import QUIET_S, DomainAllocator, bringup_domain, ros_domain, ros_env
+from tamp_bringup.bringup import DOMAIN_IDS, DomainLock
 
 ROOT = Path(__file__).resolve().parents[2]
-if str(ROOT / "bringup_scripts") not in sys.path:
-    sys.path.insert(0, str(ROOT / "bringup_scripts"))
-from bringup import DOMAIN_IDS, DomainLock  # noqa: E402
 
 
 def test_candidate_addresses_are_loopback_distinct_by_pid_and_never_127_0() -> None:

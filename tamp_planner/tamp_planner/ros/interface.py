@@ -112,15 +112,15 @@ MAX_POSITION_M = 1000.0
 QUAT_NORM_TOLERANCE = 0.1
 
 
-def stamp_problem(stamp, now_s: float) -> str | None:
-    """Why a header stamp (builtin Time) cannot be of now (s, the receiver's clock), or
-    None; an unset (zero) stamp passes."""
+def stamp_problem(stamp, now_s: float, tolerance_s: float = STAMP_TOLERANCE_S) -> str | None:
+    """Why a header stamp (builtin Time) cannot be of now (s, the receiver's clock), more
+    than tolerance_s away, or None; an unset (zero) stamp passes."""
     t = stamp.sec + stamp.nanosec * 1e-9
     if t == 0.0:
         return None
-    if t > now_s + STAMP_TOLERANCE_S:
+    if t > now_s + tolerance_s:
         return f"stamped {t - now_s:.2f} s in the future (clocks out of sync?)"
-    if t < now_s - STAMP_TOLERANCE_S:
+    if t < now_s - tolerance_s:
         return f"stamped {now_s - t:.2f} s in the past"
     return None
 
