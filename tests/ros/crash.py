@@ -14,7 +14,7 @@ from pathlib import Path
 from tamp_planner.recording import Recording
 
 #: how each process of a bringup is found among its children (a cmdline substring)
-PROCESSES = {"recorder": "record.py", "bridge": "tamp-sim-bridge",
+PROCESSES = {"recorder": "tamp_bringup.record", "bridge": "tamp-sim-bridge",
              "planner": "tamp-planner-node", "driver": "tamp-ur5-driver"}
 #: the name bringup gives each in "NAME died (...)"
 NAMED = {"recorder": "recorder", "bridge": "tamp-sim-bridge", "planner": "tamp-planner-node",
