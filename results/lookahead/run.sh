@@ -6,10 +6,15 @@
 # 2-core machine; "off" runs two at a time (its outcomes do not depend on time).
 set -e
 cd "$(dirname "$0")/../.."
-T=.venv/bin/tamp
+. results/sweeplib.sh
 TASKS=push-high,push-changing,push-L,clutter
+D=results/lookahead
+resume $D/on
 $T sweep --scenarios $TASKS --planners tampc --levels medium --scenes 30 --first-seed 100000 \
-  --workers 1 --out results/lookahead/on
+  --workers 1 --out $D/on
+keep $D/on
+resume $D/off
 $T sweep --scenarios $TASKS --planners tampc --levels medium --scenes 30 --first-seed 100000 \
-  --workers 2 --set lookahead=false --set q_halving=false --out results/lookahead/off
-git rev-parse HEAD > results/lookahead/commit.txt
+  --workers 2 --set lookahead=false --set q_halving=false --out $D/off
+keep $D/off
+.venv/bin/python $D/table.py  # writes $D/summary.md

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from tamp_planner.records import parse_records
+from tamp_planner.report import load_records
 from tamp_planner.stats import wilson95 as wilson
 
 HERE = Path(__file__).parent
@@ -17,12 +17,12 @@ TASKS = ("push-high", "push-changing", "push-L", "clutter")
 
 
 def load(name: str) -> list[dict]:
-    return parse_records((HERE / name / "results.jsonl").read_text())
+    return load_records(HERE / name)
 
 
 def main() -> None:
     on, off = load("on"), load("off")
-    lines = ["| task | pipeline | success (95% CI) | total s | robot waits s | waiting | "
+    lines = ["| scenario | pipeline | success (95% CI) | total s | robot waits s | waiting | "
              "planning work s | steps/decision (median) | repairs |", "|" + "---|" * 9]
     for task in TASKS:
         a = [r for r in on if r["scenario"] == task]
@@ -51,7 +51,7 @@ def main() -> None:
                 f"{(wait + exe):.1f} | {waits} | {frac} | {work} | "
                 f"{steps[len(steps) // 2]:,} | "
                 f"{', '.join(f'{v} {k}' for k, v in sorted(reps.items()))} |")
-    commit = (HERE / "commit.txt").read_text().strip()[:7]
+    commit = (HERE / "on" / "commit.txt").read_text().strip()[:7]
     text = (f"# Deciding during the previous action: TAMPC at medium, evaluation seeds "
             f"100000-100029 (commit {commit})\n\n" + "\n".join(lines) + "\n")
     (HERE / "summary.md").write_text(text)

@@ -3,6 +3,8 @@
 # a deterministic planner in a deterministic world, evaluation seeds 100000-100019.
 set -e
 cd "$(dirname "$0")/../.."
-.venv/bin/tamp sweep --scenarios push-high --planners mpc --levels none --scenes 20 \
+. results/sweeplib.sh
+resume results/mpc_fair
+$T sweep --scenarios push-high --planners mpc --levels none --scenes 20 \
   --first-seed 100000 --workers 2 --out results/mpc_fair
-git rev-parse HEAD > results/mpc_fair/commit.txt
+keep results/mpc_fair
