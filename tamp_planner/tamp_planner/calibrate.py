@@ -182,16 +182,24 @@ def check_scene(run: Run, scene: Scene, tolerance_m: float = 0.03) -> None:
                 f"its pose in scene {scene.name} ({obj.pose[0]:.3f}, {obj.pose[1]:.3f})")
 
 
-def actions_of(run: Run, scene: Scene, cfg: PlannerConfig, pool: Rollouts,
-               rng: np.random.Generator) -> list[Action]:
-    """Every executed action of a run with its residual and the model's scatter."""
-    world, h = pool.world, cfg.physics.timestep
+def executed(run: Run) -> list[tuple[float, float, list[np.ndarray]]]:
+    """The executed actions of a run: (t0, t1, its moving commands (3,)) from each decision
+    to the next (or to the end), for those with a moving command and an end."""
     ends = [*run.plans[1:], run.end if run.end is not None else math.inf][: len(run.plans)]
     out = []
     for t0, t1 in zip(run.plans, ends, strict=True):
         moving = [v for t, v in run.commands if t0 <= t < t1 and np.any(v != 0.0)]
-        if not moving or not math.isfinite(t1):
-            continue
+        if moving and math.isfinite(t1):
+            out.append((t0, t1, moving))
+    return out
+
+
+def actions_of(run: Run, scene: Scene, cfg: PlannerConfig, pool: Rollouts,
+               rng: np.random.Generator) -> list[Action]:
+    """Every executed action of a run with its residual and the model's scatter."""
+    world, h = pool.world, cfg.physics.timestep
+    out = []
+    for t0, t1, moving in executed(run):
         before = [_rest_pose(run.poses[o.name], t0)[0] for o in scene.objects]
         tool, _ = _rest_pose(run.poses["tool"], t0)
         finger = next((v for t, v in reversed(run.fingers) if t <= t0), scene.gripper.opening)
@@ -384,12 +392,10 @@ def calibrate(paths: list[Path], scene_file: Path | None = None, plot_path: Path
 
 def _why_none(run: Run) -> str:
     """Why a recording gave no action to fit."""
-    ends = [*run.plans[1:], run.end if run.end is not None else math.inf][: len(run.plans)]
-    executed = sum(1 for t0, t1 in zip(run.plans, ends, strict=True) if math.isfinite(t1)
-                   and any(t0 <= t < t1 and np.any(v != 0.0) for t, v in run.commands))
-    if not executed:
+    n = len(executed(run))
+    if not n:
         return "no executed action (no /tamp/plan followed by moving /tamp/cmd_vel and a rest)"
-    return (f"its {executed} executed action{'s' * (executed != 1)} left the table, observed "
+    return (f"its {n} executed action{'s' * (n != 1)} left the table, observed "
             "or in most of the model's noisy rollouts")
 
 

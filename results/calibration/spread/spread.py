@@ -33,17 +33,23 @@ from tamp_planner.cli import main as tamp  # noqa: E402
 TRUE_B = (0.05, 0.1)
 
 
+def _calibrate(runs: list[Path], tmp: str, *flags: str) -> dict:
+    """`tamp calibrate --json` of runs: its exit status, b, ci95 and n_actions."""
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        code = tamp(["calibrate", *map(str, runs), "--out", str(Path(tmp) / "c.json"),
+                     "--json", *flags])
+    r = json.loads(out.getvalue().strip().splitlines()[-1]) if code == 0 else {}
+    return {"exit": code, "b": r.get("b"), "ci95": r.get("ci95"),
+            "n_actions": r.get("n_actions")}
+
+
 def fixed(true_b: float, seed: int) -> dict:
     """b, ci95 and n_actions of calibrating the test's recordings with calibrate seed."""
     runs = sorted(test_calibrate.FIXTURES.glob(f"{test_calibrate._stem(true_b)}-*.mcap"))
     with tempfile.TemporaryDirectory() as tmp:
-        out = io.StringIO()
-        with contextlib.redirect_stdout(out):
-            code = tamp(["calibrate", *map(str, runs), "--out", str(Path(tmp) / "c.json"),
-                         "--json", "--seed", str(seed)])
-    r = json.loads(out.getvalue().strip().splitlines()[-1]) if code == 0 else {}
-    return {"true_b": true_b, "calibrate_seed": seed, "exit": code, "b": r.get("b"),
-            "ci95": r.get("ci95"), "n_actions": r.get("n_actions")}
+        return {"true_b": true_b, "calibrate_seed": seed,
+                **_calibrate(runs, tmp, "--seed", str(seed))}
 
 
 def _done(path: Path, key: str) -> set:
@@ -58,13 +64,7 @@ def one(true_b: float, seeds: list[int]) -> dict:
         runs = [Path(tmp) / f"push-high-{s}.mcap" for s in seeds]
         for path, seed in zip(runs, seeds, strict=True):
             test_calibrate._record(path, seed, true_b)
-        out = io.StringIO()
-        with contextlib.redirect_stdout(out):
-            code = tamp(["calibrate", *map(str, runs), "--out", str(Path(tmp) / "c.json"),
-                         "--json"])
-    r = json.loads(out.getvalue().strip().splitlines()[-1]) if code == 0 else {}
-    return {"true_b": true_b, "seeds": seeds, "exit": code, "b": r.get("b"),
-            "ci95": r.get("ci95"), "n_actions": r.get("n_actions")}
+        return {"true_b": true_b, "seeds": seeds, **_calibrate(runs, tmp)}
 
 
 def main() -> None:
