@@ -109,9 +109,12 @@ def test_bringup_three_times_faster_than_real_time_is_whole_and_calibrates(
     """At --real-time-factor 3 every node goes by the bridge's /clock: no command is
     stamped on another clock (the bridge ignores none), each action holds dt x 50 Hz
     commands of sim time (the recording check passes: exit 0, not 4), and `tamp calibrate`
-    reads the actions in sim time."""
+    reads the actions in sim time. MPC, which kept the object in 200 of 200 push-high
+    scenes at medium (docs/results.md) and decides in milliseconds: the test is of the
+    clocks, and TAMPC dropped the object of this scene in 1 of 5 runs."""
     mcap = tmp_path / "run.mcap"
     done = subprocess.run(BRINGUP + ["--robot", "sim", "--scenario", "push-high", "--seed", "5",
+                                     "--planner", "mpc",
                                      "--real-time-factor", "3", "--record", str(mcap),
                                      "--domain", bringup_domain(61), "--json"],
                           capture_output=True, text=True, timeout=240, env=ros_env(61))
