@@ -17,4 +17,4 @@ resume $D/off
 $T sweep --scenarios $TASKS --planners tampc --levels medium --scenes 30 --first-seed 100000 \
   --workers 2 --set lookahead=false --set q_halving=false --out $D/off
 keep $D/off
-.venv/bin/python $D/table.py  # writes $D/summary.md
+# tables: tamp report results/lookahead/on, tamp report results/lookahead/off

@@ -10,9 +10,42 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple, TypedDict
 
 from .episode import legacy
+
+
+class Record(TypedDict, total=False):
+    """One line of a sweep's results.jsonl: an `EpisodeResult`'s fields (times in s,
+    speeds in m/s, distances in m) and the sweep's own. Older records may lack the newer
+    keys (`reality`, `settings`, the per-decision lists); `cell` and `key` read them so."""
+
+    scenario: str  #: the scene generator (push-high, ...)
+    planner: str  #: tampc, uampc or mpc
+    uncertainty_b: float  #: the planner's b
+    seed: int
+    success: bool
+    failure: str | None  #: dropped, timeout, grasp_missed; None on success
+    n_actions: int
+    action_speeds: list[float]
+    total_time_s: float
+    planning_time_s: float
+    execution_time_s: float
+    decision_times_s: list[float]
+    final_goal_distance_m: float
+    scene: str
+    dropped_objects: list[str]
+    reality: str  #: a preset name or a reality file
+    planning_compute_s: float
+    decision_compute_s: list[float]
+    decision_steps: list[int]
+    repairs: list[str]
+    prediction_errors_m: list[float | None]
+    level: str  #: the uncertainty level's name (or a calibration file)
+    scene_seed: int
+    config_hash: str  #: `study.config_hash` of the planner's settings
+    seeds: str  #: tuning or evaluation
+    settings: dict[str, Any]  #: `tamp sweep --set` on top of the task's settings
 
 
 class Cell(NamedTuple):
@@ -34,19 +67,19 @@ class Key(NamedTuple):
     reality: str
 
 
-def cell(record: dict) -> Cell:
+def cell(record: Record) -> Cell:
     """The cell of a record (records older than realities are of the exact one)."""
     return Cell(record["scenario"], record["planner"], record["level"],
                 record.get("reality", "exact"))
 
 
-def key(record: dict) -> Key:
+def key(record: Record) -> Key:
     """The identity of a record in its sweep."""
     c = cell(record)
     return Key(c.scenario, c.planner, c.level, int(record["scene_seed"]), c.reality)
 
 
-def parse_records(text: str) -> list[dict]:
+def parse_records(text: str) -> list[Record]:
     """The records of a results.jsonl's text, in today's names (`episode.legacy`); a torn
     line (killed mid-write) is ignored."""
     records = []
@@ -58,6 +91,6 @@ def parse_records(text: str) -> list[dict]:
     return records
 
 
-def load_results(path: Path) -> list[dict]:
+def load_results(path: Path) -> list[Record]:
     """The records of a results.jsonl file; [] if there is none."""
     return parse_records(path.read_text()) if path.exists() else []

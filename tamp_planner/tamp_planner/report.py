@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from . import markdown
-from .records import cell, parse_records
+from .records import Record, cell, parse_records
 from .scenarios import family
 from .stats import ci95, percent, wilson95
 from .study import plot as study_plot
@@ -37,7 +37,7 @@ class ReportError(Exception):
     """A directory that holds no study."""
 
 
-def load_records(d: Path) -> list[dict]:
+def load_records(d: Path) -> list[Record]:
     """The records of study directory d: results.jsonl.gz if committed, else the
     results.jsonl a sweep is writing (a torn last line ignored). Raises ReportError."""
     gz, raw = d / "results.jsonl.gz", d / "results.jsonl"
@@ -77,7 +77,7 @@ def rate_for(rates: dict[str, float], planner: str, scenario: str) -> float | No
     return None
 
 
-def implied_wait(record: dict, rate: float) -> float:
+def implied_wait(record: Record, rate: float) -> float:
     """The wait (s) of an episode at `rate` steps/s: each decision's wait scaled by its
     steps / rate over its wall-clock compute."""
     total = 0.0
@@ -112,19 +112,19 @@ def load_line(d: Path) -> str:
             f"the sweep's own episodes count in it")
 
 
-def _seed_range(records: list[dict]) -> str:
+def _seed_range(records: list[Record]) -> str:
     seeds = sorted({r["seed"] for r in records})
     kinds = sorted({r.get("seeds", "evaluation" if r["seed"] >= 100_000 else "tuning")
                     for r in records})
     return f"{' and '.join(kinds)} seeds {seeds[0]}-{seeds[-1]}"
 
 
-def _header(d: Path, records: list[dict]) -> str:
+def _header(d: Path, records: list[Record]) -> str:
     commit = (d / "commit.txt").read_text().strip()[:7] if (d / "commit.txt").exists() else "?"
     return f"{len(records)} episodes, {_seed_range(records)}, commit {commit}; {load_line(d)}."
 
 
-def study_table(records: list[dict], rates: dict[str, float]) -> str:
+def study_table(records: list[Record], rates: dict[str, float]) -> str:
     """One row per scenario, planner and level: success with its 95% Wilson interval, total
     time with its 95% interval, the robot's wait (wall-clock, and at the bench's rate)."""
     several = len({r.get("reality", "exact") for r in records}) > 1

@@ -37,7 +37,7 @@ from . import markdown
 from .config import PlannerConfig, parse_uncertainty
 from .episode import run_episode
 from .reality import load_reality
-from .records import Cell, Key, cell, key, load_results
+from .records import Cell, Key, Record, cell, key, load_results
 from .scenarios import make_scene
 from .seeds import kind
 from .stats import ci95, wilson95
@@ -79,7 +79,7 @@ def grid(scenarios: Iterable[str], planners: Iterable[str], levels: Iterable[str
 
 
 def run_job(job: Job, nthread: int | None = None,
-            states: list[np.ndarray] | None = None) -> dict:
+            states: list[np.ndarray] | None = None) -> Record:
     """Run one episode on `nthread` planning threads; the record holds every
     `tamp episode --json` field plus the level, the scene seed and the configuration hash.
     If `states` is a list, the state (nstate,) after each action is appended to it."""
@@ -92,7 +92,7 @@ def run_job(job: Job, nthread: int | None = None,
 
     result = run_episode(scene, job.planner, parse_uncertainty(job.level), job.seed, cfg,
                          on_action=on_action, reality=load_reality(job.reality))
-    record = result.to_dict()
+    record = Record(**result.to_dict())
     record.update(level=job.level, scene_seed=job.seed, config_hash=config_hash(cfg),
                   reality=job.reality, seeds=kind(job.seed),
                   settings=dict(job.settings))
@@ -124,7 +124,7 @@ def snapshot_keys(jobs: list[Job], k: int) -> set[Key]:
             for s in sorted(set(seeds))[:k]}
 
 
-def write_snapshots(job: Job, record: dict, states: list[np.ndarray], out: Path) -> list[Path]:
+def write_snapshots(job: Job, record: Record, states: list[np.ndarray], out: Path) -> list[Path]:
     """An episode's snapshots as `tamp episode --render` writes them, in
     out/snapshots/<scenario>-<planner>-<level>-<seed>/; returns the PNG paths."""
     from .render import render_episode
@@ -240,7 +240,7 @@ def thirds(speeds: list[float]) -> tuple[float, float]:
     return float(np.mean(speeds[:k])), float(np.mean(speeds[-k:]))
 
 
-def _mean_thirds(rs: list[dict]) -> tuple[float, float]:
+def _mean_thirds(rs: list[Record]) -> tuple[float, float]:
     """`thirds` averaged over the episodes of 3 actions or more (nan if there are none)."""
     pairs = [thirds(r["action_speeds"]) for r in rs if len(r["action_speeds"]) >= 3]
     if not pairs:
@@ -249,10 +249,10 @@ def _mean_thirds(rs: list[dict]) -> tuple[float, float]:
     return float(first), float(last)
 
 
-def summarize(records: list[dict]) -> list[dict]:
+def summarize(records: list[Record]) -> list[dict]:
     """Per (scenario, planner, level, reality), in order of scenario, planner, reality and
     uncertainty: episodes, success rate, mean times with 95% CI, actions, speeds."""
-    groups: dict[Cell, list[dict]] = {}
+    groups: dict[Cell, list[Record]] = {}
     for r in records:
         groups.setdefault(cell(r), []).append(r)
     rows = []
