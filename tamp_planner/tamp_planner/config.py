@@ -141,6 +141,23 @@ class PlannerConfig:
     #: for N = 5, Q = 20). tuned on seeds 0-19 at medium, with the lookahead: push-high 20/20
     #: with and without, push-low 20/20 with and without.
     q_halving: bool = True
+    #: Chance constraint (beyond the paper, `TAMPC.screen`): a candidate whose share of
+    #: sampled next states with an object outside the safe zone exceeds this may not be
+    #: chosen (where none qualifies, the least risky may). 1.0: off, the paper's rule.
+    #: chosen with risk_confirm_samples on push-high tuning seeds 0-149 at medium
+    #: (docs/planner.md, "Why TAMPC dropped the object"): 3 drops with the paper's rule,
+    #: 2 of the first 90 with the constraint alone, 1 with both.
+    risk_unsafe_share: float = 0.0
+    #: More samples where the risk is: the candidate about to be chosen is first sampled
+    #: this many more times per m/s of its first action's speed (rounded up), and the
+    #: chance constraint judged over all its samples; one that fails gives way to the next
+    #: best. The outcomes' tail is heavy and grows with speed (a 0.5 m/s push leaves the
+    #: safe zone 1 time in 6, a 0.1 m/s push almost never), so Q = 20 often misses it.
+    #: 0: no confirmation. chosen: 400 (80 more at 0.2 m/s, 200 at 0.5 m/s).
+    risk_confirm_samples: float = 400.0
+    #: The chance constraint counts a sample as unsafe this far (m) inside the safe zone
+    #: already: an object at the margin has no safe push left on a narrow table.
+    risk_buffer_m: float = 0.0
     #: I_max, optimizer iterations (Alg. 3). chosen: enough to fix the straight line's aim.
     i_max: int = 6
     #: C_thresh: stop optimizing once the avoidable cost (total minus n*k_act) is below this.
@@ -214,6 +231,9 @@ class PlannerConfig:
             "n_candidates": self.n_candidates >= 1,
             "k_samples": self.k_samples >= 1,
             "q_samples": self.q_samples >= 1,
+            "risk_unsafe_share": 0.0 <= self.risk_unsafe_share <= 1.0,
+            "risk_confirm_samples": self.risk_confirm_samples >= 0,
+            "risk_buffer_m": self.risk_buffer_m >= 0,
             "i_max": self.i_max >= 0,
             "update": self.update in ("greedy", "mppi"),
             "mppi_lambda": self.mppi_lambda > 0,

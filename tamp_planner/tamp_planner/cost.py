@@ -39,11 +39,12 @@ class Costs:
         return {k: v.sum(axis=1) for k, v in self.terms.items()}
 
 
-def edge_distance(world: World, positions: np.ndarray) -> np.ndarray:
+def edge_distance(world: World, positions: np.ndarray, buffer: float = 0.0) -> np.ndarray:
     """d_P (m) of Fig. 4 for object positions (..., D, 3): how far each object's centre is
-    outside the safe zone, plus how far it has fallen below its resting height; 0 inside."""
+    outside the safe zone (shrunk by `buffer` m), plus how far it has fallen below its
+    resting height; 0 inside."""
     scene = world.scene
-    planar = scene.table.distance_outside(positions[..., :2], scene.safe_margin)
+    planar = scene.table.distance_outside(positions[..., :2], scene.safe_margin + buffer)
     fallen = np.maximum(world.rest_z - positions[..., 2] - 0.005, 0.0)
     return planar + fallen
 

@@ -6,6 +6,7 @@ action to execute for dt seconds, with what it considered, for logs and /tamp/pl
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -13,7 +14,7 @@ import numpy as np
 
 from .actions import get_action_sequences, quasi_static_sequence
 from .config import PlannerConfig
-from .cost import trajectory_costs
+from .cost import edge_distance, trajectory_costs
 from .optimizer import Optimized, TrajectoryOptimizer
 from .rollout import Rollouts
 from .world import NU, World
@@ -170,10 +171,42 @@ class TAMPC(Planner):
         first = opt.controls[:, 0]
         running, samples, eligible = self.evaluate_first_actions(state, first, opt.values[:, 0])
         values = running + opt.values[:, 0]
-        chosen = int(np.argmin(np.where(eligible, values, np.inf)))
+        chosen, share = self.screen(state, first, values, samples, eligible)
         self._warm = opt.controls[chosen, 1: opt.lengths[chosen]].copy()
         return Decision(first[chosen].copy(), values, chosen, opt, samples, 0.0,
-                        {"iterations": opt.iterations, "n_actions": opt.lengths.tolist()})
+                        {"iterations": opt.iterations, "n_actions": opt.lengths.tolist(),
+                         "unsafe_share": share})
+
+    def unsafe_share(self, samples: np.ndarray) -> np.ndarray:
+        """(...,) the share of sampled states (..., Q, nstate) with an object outside the
+        safe zone shrunk by `risk_buffer_m` (d_P > 0: beyond the margin, or fallen)."""
+        d = edge_distance(self.world, self.world.object_positions(samples), self.cfg.risk_buffer_m)
+        return (d > 0).any(axis=-1).mean(axis=-1)
+
+    def screen(self, state: np.ndarray, first: np.ndarray, values: np.ndarray,
+               samples: np.ndarray, eligible: np.ndarray) -> tuple[int, float]:
+        """The candidate to execute and its unsafe share: the eligible one of least value
+        (Alg. 1 line 10) that meets the chance constraint `risk_unsafe_share`, over its Q
+        samples and `risk_confirm_samples` per m/s more drawn now; then those successive halving
+        eliminated, by their partial values; where none meets it, the least risky.
+        first: (N, NU); values: (N,); samples: (N, Q, nstate)."""
+        cfg = self.cfg
+        order = [int(i) for i in np.lexsort((values, ~eligible))]
+        if cfg.risk_unsafe_share >= 1.0:
+            return order[0], float(self.unsafe_share(samples[order[0]]))
+        judged: dict[int, float] = {}
+        q = samples.shape[1]
+        for i in order:
+            share = float(self.unsafe_share(samples[i]))
+            extra = math.ceil(cfg.risk_confirm_samples * np.linalg.norm(first[i, :2]) - 1e-9)
+            if extra > 0 and share <= cfg.risk_unsafe_share:
+                _, more = self._sample_first(state, first[i: i + 1], extra)
+                share = (share * q + float(self.unsafe_share(more[0])) * extra) / (q + extra)
+            if share <= cfg.risk_unsafe_share:
+                return i, share
+            judged[i] = share
+        best = min(judged, key=lambda i: (judged[i], values[i]))
+        return best, judged[best]
 
     def reevaluate(self, decision: Decision, state: np.ndarray) -> Decision:
         """The prepared candidates judged again from the observed state: their whole

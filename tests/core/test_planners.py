@@ -135,3 +135,52 @@ def test_successive_halving_spends_the_samples_on_the_candidates_in_contention(
     assert not eligible[:2].any()
     assert np.argmin(mean + rest) in np.flatnonzero(eligible)
     plain.close()
+
+
+def _samples_at(world: World, xs: list[list[float]]) -> np.ndarray:
+    """(N, Q, nstate) sampled states with the object at x (m) on the strip's centre line."""
+    x0 = world.get_state()
+    y = float(world.object_positions(x0)[0, 1])
+    return np.array([[world.with_poses(x0, objects=np.array([[x, y, 0.0]])) for x in row]
+                     for row in xs])
+
+
+def test_the_chance_constraint_passes_over_a_cheaper_candidate_whose_samples_leave_the_safe_zone(
+        push_high_world: World, cfg: PlannerConfig) -> None:
+    x0 = push_high_world.get_state()
+    still = np.zeros((3, 4))  # no motion: no confirmation samples either
+    # the strip's safe zone ends at |x| = 0.075: candidate 0 sends 1 sample of 20 to 0.09,
+    # candidate 1 sends 5 there, candidate 2 none; candidate 0 is the cheapest
+    samples = _samples_at(push_high_world, [[0.09] + [0.0] * 19, [0.09] * 5 + [0.0] * 15,
+                                            [0.0] * 20])
+    values, eligible = np.array([1.0, 2.0, 3.0]), np.ones(3, dtype=bool)
+    paper = make_planner("tampc", push_high_world, cfg, 0.075, np.random.default_rng(0))
+    assert paper.screen(x0, still, values, samples, eligible) == (0, 0.05)
+    safe = make_planner("tampc", push_high_world, cfg.replace(risk_unsafe_share=0.0), 0.075,
+                        np.random.default_rng(0), paper.rollouts)
+    assert safe.screen(x0, still, values, samples, eligible) == (2, 0.0)
+    # a candidate successive halving eliminated may be chosen when no survivor qualifies
+    assert safe.screen(x0, still, values, samples, np.array([True, True, False]))[0] == 2
+    # none qualifies: the least risky
+    risky = samples.copy()
+    risky[2, :10] = risky[1, 0]
+    assert safe.screen(x0, still, values, risky, eligible) == (0, 0.05)
+    paper.close()
+
+
+def test_confirmation_samples_a_fast_push_again_and_rejects_it_when_it_leaves_the_strip(
+        push_high_world: World, cfg: PlannerConfig) -> None:
+    x0 = push_high_world.get_state()
+    # candidate 0: 0.6 m/s sideways, off the strip; its Q samples (made up) all look safe
+    first = np.array([[0.6, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]])
+    samples = _samples_at(push_high_world, [[0.0] * 20, [0.0] * 20])
+    values, eligible = np.array([1.0, 2.0]), np.ones(2, dtype=bool)
+    planner = make_planner("tampc", push_high_world,
+                           cfg.replace(risk_unsafe_share=0.0, risk_confirm_samples=50.0),
+                           0.075, np.random.default_rng(0))
+    s0 = planner.rollouts.steps_simulated
+    chosen, share = planner.screen(x0, first, values, samples, eligible)
+    assert chosen == 1 and share == 0.0
+    # 50 per m/s at 0.6 m/s: 30 more outcomes of dt + t_rest for candidate 0, none for 1
+    assert planner.rollouts.steps_simulated - s0 == 30 * (cfg.steps_per_action + cfg.settle_steps)
+    planner.close()
