@@ -11,7 +11,7 @@ cd "$(dirname "$0")/../.."
 . results/sweeplib.sh
 D=${OUT:-results/risk}
 S=${SCENES:-200}
-resume $D/study
+mkdir -p $D/study; resume $D/study
 bench $D/study tampc/push-low/first,tampc/push-high/first
 start_load_log $D/study
 $T sweep --scenarios push-high --planners tampc --levels low,medium,high --scenes "$S" \
