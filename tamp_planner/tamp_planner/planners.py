@@ -187,26 +187,43 @@ class TAMPC(Planner):
                samples: np.ndarray, eligible: np.ndarray) -> tuple[int, float]:
         """The candidate to execute and its unsafe share: the eligible one of least value
         (Alg. 1 line 10) that meets the chance constraint `risk_unsafe_share`, over its Q
-        samples and `risk_confirm_samples` per m/s more drawn now; then those successive halving
-        eliminated, by their partial values; where none meets it, the least risky.
+        samples and up to `risk_confirm_samples` per m/s more drawn now; then those
+        successive halving eliminated, by their partial values; where none meets it, the
+        least risky.
         first: (N, NU); values: (N,); samples: (N, Q, nstate)."""
         cfg = self.cfg
         order = [int(i) for i in np.lexsort((values, ~eligible))]
         if cfg.risk_unsafe_share >= 1.0:
             return order[0], float(self.unsafe_share(samples[order[0]]))
         judged: dict[int, float] = {}
-        q = samples.shape[1]
         for i in order:
             share = float(self.unsafe_share(samples[i]))
             extra = math.ceil(cfg.risk_confirm_samples * np.linalg.norm(first[i, :2]) - 1e-9)
             if extra > 0 and share <= cfg.risk_unsafe_share:
-                _, more = self._sample_first(state, first[i: i + 1], extra)
-                share = (share * q + float(self.unsafe_share(more[0])) * extra) / (q + extra)
+                share = self._confirm(state, first[i], share, samples.shape[1], extra)
             if share <= cfg.risk_unsafe_share:
                 return i, share
             judged[i] = share
         best = min(judged, key=lambda i: (judged[i], values[i]))
         return best, judged[best]
+
+    #: confirmation samples are drawn in this many batches, stopping at the first batch
+    #: after which the candidate can no longer meet the constraint
+    CONFIRM_BATCHES = 4
+
+    def _confirm(self, state: np.ndarray, action: np.ndarray, share: float, q: int,
+                 extra: int) -> float:
+        """The unsafe share of first action (NU,) over its q samples (of share `share`) and
+        up to `extra` more drawn now; early, once it exceeds risk_unsafe_share for good."""
+        limit = self.cfg.risk_unsafe_share * (q + extra)
+        unsafe, drawn = share * q, 0
+        size = math.ceil(extra / self.CONFIRM_BATCHES)
+        while drawn < extra and unsafe <= limit:
+            k = min(size, extra - drawn)
+            _, more = self._sample_first(state, action[None], k)
+            unsafe += float(self.unsafe_share(more[0])) * k
+            drawn += k
+        return unsafe / (q + drawn)
 
     def reevaluate(self, decision: Decision, state: np.ndarray) -> Decision:
         """The prepared candidates judged again from the observed state: their whole

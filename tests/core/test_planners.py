@@ -154,7 +154,8 @@ def test_the_chance_constraint_passes_over_a_cheaper_candidate_whose_samples_lea
     samples = _samples_at(push_high_world, [[0.09] + [0.0] * 19, [0.09] * 5 + [0.0] * 15,
                                             [0.0] * 20])
     values, eligible = np.array([1.0, 2.0, 3.0]), np.ones(3, dtype=bool)
-    paper = make_planner("tampc", push_high_world, cfg, 0.075, np.random.default_rng(0))
+    paper = make_planner("tampc", push_high_world, cfg.replace(risk_unsafe_share=1.0), 0.075,
+                         np.random.default_rng(0))
     assert paper.screen(x0, still, values, samples, eligible) == (0, 0.05)
     safe = make_planner("tampc", push_high_world, cfg.replace(risk_unsafe_share=0.0), 0.075,
                         np.random.default_rng(0), paper.rollouts)
@@ -171,8 +172,9 @@ def test_the_chance_constraint_passes_over_a_cheaper_candidate_whose_samples_lea
 def test_confirmation_samples_a_fast_push_again_and_rejects_it_when_it_leaves_the_strip(
         push_high_world: World, cfg: PlannerConfig) -> None:
     x0 = push_high_world.get_state()
-    # candidate 0: 0.6 m/s sideways, off the strip; its Q samples (made up) all look safe
-    first = np.array([[0.6, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]])
+    # candidate 0: 0.6 m/s sideways, off the strip; its Q samples (made up) all look safe;
+    # candidate 1: 0.05 m/s along the strip, safe
+    first = np.array([[0.6, 0.0, 0.0, 0.0], [0.0, 0.05, 0.0, 0.0]])
     samples = _samples_at(push_high_world, [[0.0] * 20, [0.0] * 20])
     values, eligible = np.array([1.0, 2.0]), np.ones(2, dtype=bool)
     planner = make_planner("tampc", push_high_world,
@@ -181,6 +183,8 @@ def test_confirmation_samples_a_fast_push_again_and_rejects_it_when_it_leaves_th
     s0 = planner.rollouts.steps_simulated
     chosen, share = planner.screen(x0, first, values, samples, eligible)
     assert chosen == 1 and share == 0.0
-    # 50 per m/s at 0.6 m/s: 30 more outcomes of dt + t_rest for candidate 0, none for 1
-    assert planner.rollouts.steps_simulated - s0 == 30 * (cfg.steps_per_action + cfg.settle_steps)
+    # 50 per m/s: up to 30 more outcomes of dt + t_rest for candidate 0 in 4 batches, and
+    # its first batch (8) already leaves the strip; then all 3 of candidate 1's (2.5 rounded up)
+    outcomes = (planner.rollouts.steps_simulated - s0) / (cfg.steps_per_action + cfg.settle_steps)
+    assert outcomes == 8 + 3
     planner.close()
