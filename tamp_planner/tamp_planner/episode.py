@@ -79,6 +79,9 @@ class EpisodeResult:
     decision_steps: list[int] = field(default_factory=list)
     repairs: list[str] = field(default_factory=list)
     prediction_errors_m: list[float | None] = field(default_factory=list)
+    #: per decision: the share of the chosen candidate's samples that left the safe zone,
+    #: as the chance constraint judged it (`TAMPC.screen`; None for MPC)
+    unsafe_shares: list[float | None] = field(default_factory=list)
 
     def to_dict(self) -> dict:
         """Plain dict for JSON."""
@@ -176,6 +179,7 @@ class Progress:
     steps: list[int] = field(default_factory=list)
     repairs: list[str] = field(default_factory=list)
     errors: list[float | None] = field(default_factory=list)
+    shares: list[float | None] = field(default_factory=list)
     planning_s: float = 0.0
     execution_s: float = 0.0
 
@@ -189,6 +193,8 @@ class Progress:
         self.repairs.append(info["repair"])
         error = info["prediction_error_m"]
         self.errors.append(None if error is None else round(error, 5))
+        share = info.get("unsafe_share")
+        self.shares.append(None if share is None else round(share, 4))
 
     @property
     def total_s(self) -> float:
@@ -282,7 +288,7 @@ def run_loop(world: World, policy: Planner, execution: Execution, cfg: PlannerCo
         dropped_objects=dropped_objects(world, obs.state, obs.heights), reality=names.reality,
         planning_compute_s=float(sum(progress.compute)), decision_compute_s=progress.compute,
         decision_steps=progress.steps, repairs=progress.repairs,
-        prediction_errors_m=progress.errors,
+        prediction_errors_m=progress.errors, unsafe_shares=progress.shares,
     )
 
 

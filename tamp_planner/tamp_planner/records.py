@@ -41,6 +41,7 @@ class Record(TypedDict, total=False):
     decision_steps: list[int]
     repairs: list[str]
     prediction_errors_m: list[float | None]
+    unsafe_shares: list[float | None]  #: per decision, the chance constraint's share
     level: str  #: the uncertainty level's name (or a calibration file)
     scene_seed: int
     config_hash: str  #: `study.config_hash` of the planner's settings

@@ -72,6 +72,7 @@ def test_in_a_deterministic_world_every_prepared_decision_is_kept() -> None:
     assert r.planning_time_s == pytest.approx(sum(r.decision_times_s))
     assert r.planning_compute_s == pytest.approx(sum(r.decision_compute_s))
     assert len(r.decision_steps) == r.n_actions and min(r.decision_steps) > 0
+    assert r.unsafe_shares == [None] * r.n_actions  # MPC samples nothing to judge
 
 
 def test_under_noise_the_repair_follows_the_prediction_error() -> None:
@@ -81,6 +82,9 @@ def test_under_noise_the_repair_follows_the_prediction_error() -> None:
         want = (KEPT if err <= cfg.lookahead_keep_m else
                 REEVALUATED if err <= cfg.lookahead_replan_m else REPLANNED)
         assert kind == want, (r.repairs, r.prediction_errors_m)
+    # every decision, kept ones too, carries the share the chance constraint judged
+    assert len(r.unsafe_shares) == r.n_actions
+    assert all(s is not None and 0.0 <= s <= 1.0 for s in r.unsafe_shares), r.unsafe_shares
     # always re-planning is the pipeline's worst case: every repair waits a full decision
     worst = _episode(cfg.replace(lookahead_keep_m=0.0, lookahead_replan_m=0.0), 0.075)
     assert set(worst.repairs[1:]) == {REPLANNED}
