@@ -146,7 +146,7 @@ class PlannerConfig:
     #: chosen (where none qualifies, the least risky may). 1.0: off, the paper's rule.
     #: chosen with risk_confirm_samples on push-high tuning seeds 0-149 at medium
     #: (docs/planner.md, "Why TAMPC dropped the object"): 3 drops with the paper's rule,
-    #: 2 of the first 90 with the constraint alone, 1 with both.
+    #: 4 with the constraint alone, 1 with its confirmation samples.
     risk_unsafe_share: float = 0.0
     #: More samples where the risk is: the candidate about to be chosen is first sampled
     #: this many more times per m/s of its first action's speed (rounded up), and the
@@ -156,7 +156,8 @@ class PlannerConfig:
     #: 0: no confirmation. chosen: 400 (80 more at 0.2 m/s, 200 at 0.5 m/s).
     risk_confirm_samples: float = 400.0
     #: The chance constraint counts a sample as unsafe this far (m) inside the safe zone
-    #: already: an object at the margin has no safe push left on a narrow table.
+    #: already (an object at the margin has no safe push left on a narrow table). Not
+    #: tuned: 0.
     risk_buffer_m: float = 0.0
     #: I_max, optimizer iterations (Alg. 3). chosen: enough to fix the straight line's aim.
     i_max: int = 6

@@ -233,7 +233,8 @@ class TAMPC(Planner):
 
 
 class UAMPC(TAMPC):
-    """Uncertainty-aware MPC: TAMPC with n_min = n_max (slow candidates only)."""
+    """Uncertainty-aware MPC: TAMPC with n_min = n_max (slow candidates only). The chance
+    constraint applies to it as to TAMPC; the paper's UAMPC is risk_unsafe_share=1."""
 
     name = "uampc"
 
