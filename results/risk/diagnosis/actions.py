@@ -15,8 +15,9 @@ import json
 import sys
 
 import numpy as np
+import yaml
 
-from tamp_planner.config import config_from_overrides, flat_settings, parse_uncertainty
+from tamp_planner.config import parse_uncertainty
 from tamp_planner.episode import run_episode
 from tamp_planner.scenarios import make_scene
 from tamp_planner.task import config_of
@@ -37,13 +38,10 @@ def edge(scene, xy: np.ndarray) -> np.ndarray:
     return np.minimum.reduce([xy[..., 0] - x0, x1 - xy[..., 0], xy[..., 1] - y0, y1 - xy[..., 1]])
 
 
-def episode(scenario: str, level: str, seed: int, overrides: dict[str, str]) -> None:
+def episode(scenario: str, level: str, seed: int, overrides: dict[str, object]) -> None:
     """Run one episode and print its actions' lines and its own."""
     scene = make_scene(scenario, seed)
-    base = flat_settings(config_of(scene))
-    typed = {k: type(base[k])(v) if not isinstance(base[k], bool) else v == "true"
-             for k, v in overrides.items()}
-    cfg = config_from_overrides({**base, **typed})
+    cfg = config_of(scene, **overrides)
     world = World(scene, cfg.physics)
     before = [world.object_positions(world.get_state())[0, :2]]
 
@@ -72,7 +70,8 @@ def episode(scenario: str, level: str, seed: int, overrides: dict[str, str]) -> 
 
 
 def main() -> None:
-    overrides = dict(kv.split("=", 1) for kv in sys.argv[4:])
+    # NAME=VALUE as `tamp episode --set` reads them: the value is YAML (1.0, false, ...)
+    overrides = {k: yaml.safe_load(v) for k, v in (kv.split("=", 1) for kv in sys.argv[4:])}
     for seed in seeds(sys.argv[3]):
         episode(sys.argv[1], sys.argv[2], seed, overrides)
 
