@@ -17,7 +17,7 @@ import socket
 import tempfile
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import IO, Self
 
@@ -98,6 +98,19 @@ def read_exact(sock: socket.socket, n: int) -> bytes:
             raise ConnectionError("peer closed")
         out += chunk
     return bytes(out)
+
+
+def read_lines(sock: socket.socket) -> Iterator[bytes]:
+    """The newline-terminated lines (without the newline) sock sends, until it closes."""
+    buf = b""
+    while True:
+        chunk = sock.recv(4096)
+        if not chunk:
+            return
+        buf += chunk
+        while b"\n" in buf:
+            line, buf = buf.split(b"\n", 1)
+            yield line
 
 
 class Listener:

@@ -14,7 +14,7 @@ import socket
 import threading
 import time
 
-from ._net import Closing, Listener
+from ._net import Closing, Listener, read_lines
 
 STROKE_M = 0.085
 SPEED_RANGE = (0.020, 0.150)  #: stroke speed at SPE 0 and 255 (m/s)
@@ -64,15 +64,8 @@ class FakeRobotiq(Closing):
         r["OBJ"] = 3 if abs(r["PRE"] - self.position) < 0.5 else 0
 
     def _serve(self, sock: socket.socket) -> None:
-        buf = b""
-        while True:
-            chunk = sock.recv(4096)
-            if not chunk:
-                return
-            buf += chunk
-            while b"\n" in buf:
-                line, buf = buf.split(b"\n", 1)
-                sock.sendall(self._reply(line.decode(errors="replace").split()).encode() + b"\n")
+        for line in read_lines(sock):
+            sock.sendall(self._reply(line.decode(errors="replace").split()).encode() + b"\n")
 
     def _reply(self, words: list[str]) -> str:
         with self.lock:

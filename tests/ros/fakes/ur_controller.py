@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._net import Closing, Listener, read_exact
+from ._net import Closing, Listener, read_exact, read_lines
 
 DT = 0.008  #: controller period of a CB3 (s): 125 Hz
 VERSION = (3, 15, 8, 106339)  #: URControl version reported over RTDE
@@ -382,17 +382,10 @@ class FakeURController(Closing):
 
     def _serve_dashboard(self, sock: socket.socket) -> None:
         sock.sendall(b"Connected: Universal Robots Dashboard Server\n")
-        buf = b""
-        while True:
-            chunk = sock.recv(4096)
-            if not chunk:
-                return
-            buf += chunk
-            while b"\n" in buf:
-                line, buf = buf.split(b"\n", 1)
-                command = line.decode().strip()
-                self.log("dashboard", command)
-                sock.sendall((self._dashboard_reply(command) + "\n").encode())
+        for line in read_lines(sock):
+            command = line.decode().strip()
+            self.log("dashboard", command)
+            sock.sendall((self._dashboard_reply(command) + "\n").encode())
 
     def _dashboard_reply(self, command: str) -> str:
         with self.lock:
