@@ -37,13 +37,22 @@ demo: $(STAMP)
 	fi; \
 	exit $$status
 
+# the live view's test client: Foxglove's own protocol library and CDR reader (npm)
+LIVE_CLIENT := tests/ros/live_client
+LIVE_STAMP := $(LIVE_CLIENT)/node_modules/.installed
+
+$(LIVE_STAMP): $(LIVE_CLIENT)/package.json $(LIVE_CLIENT)/package-lock.json
+	@command -v npm >/dev/null || { apt-get update -qq && apt-get install -y -qq nodejs npm; }
+	cd $(LIVE_CLIENT) && npm ci --no-audit --no-fund --loglevel=error
+	touch $@
+
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 
-test: $(STAMP) lint
+test: $(STAMP) $(LIVE_STAMP) lint
 	$(VENV)/bin/pytest -m "not slow"
 
-test-slow: $(STAMP)
+test-slow: $(STAMP) $(LIVE_STAMP)
 	$(VENV)/bin/pytest -m slow
 
 # the ROS and driver tests 5 times beside a CPU hog on every core: results/load/summary.md
@@ -52,4 +61,4 @@ load: $(STAMP)
 	$(PY) tests/ros/under_load.py
 
 clean:
-	rm -rf $(VENV) .pytest_cache
+	rm -rf $(VENV) .pytest_cache $(LIVE_CLIENT)/node_modules

@@ -38,6 +38,7 @@ from datetime import datetime
 from tamp_planner.cliargs import OneLineParser
 
 from .episodes import Stack, episodes, run_episode, with_seed
+from .live import DEFAULT_HOST, DEFAULT_PORT, LiveError, announce, check_free, parse_address
 from .processes import DOMAIN_IDS, DomainLock, node_commands, node_env, sim_time
 from .summary import report
 from .supervisor import Supervisor
@@ -76,6 +77,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                    help="run N episodes, seeds seed..seed+N-1, one MCAP each, in one bringup "
                         "(the sim bridge resets between them; at the real cell the operator "
                         "confirms each reset on stdin)")
+    p.add_argument("--live", nargs="?", const=f"{DEFAULT_HOST}:{DEFAULT_PORT}", default=None,
+                   metavar="[HOST:]PORT",
+                   help="watch the run live in Foxglove (Open connection, ws://HOST:PORT): "
+                        f"a read-only server of every topic (default {DEFAULT_HOST}:"
+                        f"{DEFAULT_PORT}; another host must be named, and is warned about)")
     p.add_argument("--json", action="store_true",
                    help="print the run's record (EpisodeResult + mcap, robot, wall_time_s) "
                         "as the last line")
@@ -107,6 +113,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         p.error("--episodes must be >= 1")
     if not 0 < args.timeout < float("inf"):
         p.error("--timeout must be a finite number > 0")
+    if args.live is not None:
+        try:
+            parse_address(args.live)
+        except LiveError as exc:
+            p.error(f"--live: {exc}")
     return args
 
 
@@ -122,6 +133,13 @@ def run(args: argparse.Namespace) -> int:
     except (OSError, ValueError, RuntimeError) as exc:
         print(f"bringup: error: {exc}", file=sys.stderr)
         return 2
+    if args.live is not None:
+        try:
+            check_free(*parse_address(args.live))
+        except LiveError as exc:
+            print(f"bringup: error: {exc}", file=sys.stderr)
+            return 2
+        announce(*parse_address(args.live), tool="bringup")
     interrupted = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: interrupted.set())

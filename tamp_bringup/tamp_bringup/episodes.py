@@ -108,7 +108,8 @@ def run_episode(stack: Stack, ep: Episode, lock: DomainLock) -> tuple[str, str |
     started = time.monotonic()
     sup.watch.clear()
     recorder = RecorderWatch(spawn_recorder(ep.mcap, lock.domain, env=stack.env,
-                                            scene=ep.scene_file, stdout=subprocess.PIPE,
+                                            scene=ep.scene_file, live=args.live,
+                                            stdout=subprocess.PIPE,
                                             text=True))
     planner: subprocess.Popen | None = None
     try:

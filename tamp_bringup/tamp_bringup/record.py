@@ -130,12 +130,14 @@ class Recorder:
     :param poll_period_s: seconds between graph polls.
     :param known: topics (``tamp_planner.ros.interface.Topic``) to subscribe to up front.
     :param on_first: called with a topic's name on its first recorded message.
+    :param live: a `live.LiveServer` that gets every channel and message as the file does
+        (same topic, schema, encoding, metadata, bytes and log time), or None.
     """
 
     def __init__(self, node: Node, path: str | os.PathLike[str], exclude: str | None = None,
                  flush_period_s: float = 0.5, poll_period_s: float = 0.2,
-                 known: Iterable[Any] = (), on_first: Callable[[str], None] | None = None
-                 ) -> None:
+                 known: Iterable[Any] = (), on_first: Callable[[str], None] | None = None,
+                 live: Any = None) -> None:
         self._node = node
         self.path = Path(path)
         self._exclude = re.compile(exclude) if exclude else None
@@ -143,10 +145,13 @@ class Recorder:
         self._lock = threading.Lock()
         self._topics: dict[str, _Topic] = {}
         self._schema_ids: dict[str, int] = {}
+        self._definitions: dict[str, str] = {}  # type name -> full definition
         self._skipped: set[str] = set()
         self._closed = False
         self.error: str | None = None  #: why recording stopped early (a failed write)
         self._on_first = on_first
+        self._live = live
+        self._live_channels: dict[int, Any] = {}  # MCAP channel id -> live channel
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self.path, "wb")  # closed in close()
         self._writer = Writer(self._file, chunk_size=CHUNK_SIZE,
@@ -195,6 +200,7 @@ class Recorder:
         if schema_id is None:
             schema_id = self._writer.register_schema(type_name, "ros2msg", definition.encode())
             self._schema_ids[type_name] = schema_id
+            self._definitions[type_name] = definition
         return schema_id
 
     def _add_known(self, name: str, type_name: str, offered: QoSProfile) -> None:
@@ -212,6 +218,16 @@ class Recorder:
             msg_class, name, lambda data, t=topic: self._on_message(t, data),
             matching_qos(offered), raw=True)
 
+    def _channel(self, topic: str, type_name: str, metadata: dict[str, str]) -> int:
+        """Register a channel in the file, and on the live view if there is one (lock
+        held); return its id."""
+        schema_id = self._schema_ids[type_name]
+        channel_id = self._writer.register_channel(topic, "cdr", schema_id, metadata)
+        if self._live is not None:
+            self._live_channels[channel_id] = self._live.channel(
+                topic, type_name, self._definitions[type_name], metadata)
+        return channel_id
+
     def _register_channel(self, topic: _Topic) -> int:
         """The channel of a topic known up front, at its first message (lock held)."""
         infos = [i for i in self._node.get_publishers_info_by_topic(topic.name)
@@ -219,8 +235,7 @@ class Recorder:
         metadata = {"offered_qos_profiles": qos_to_yaml(infos or [topic.offered])}
         if infos:
             metadata["topic_type_hash"] = type_hash_string(infos[0].topic_type_hash)
-        topic.channel_id = self._writer.register_channel(
-            topic.name, "cdr", self._schema_ids[topic.type_name], metadata)
+        topic.channel_id = self._channel(topic.name, topic.type_name, metadata)
         return topic.channel_id
 
     def _add_topic(self, name: str, types: list[str]) -> None:
@@ -239,8 +254,8 @@ class Recorder:
         metadata = {"offered_qos_profiles": qos_to_yaml(infos),
                     "topic_type_hash": type_hash_string(infos[0].topic_type_hash)}
         with self._lock:
-            schema_id = self._schema(type_name, definition)
-            channel_id = self._writer.register_channel(name, "cdr", schema_id, metadata)
+            self._schema(type_name, definition)
+            channel_id = self._channel(name, type_name, metadata)
         topic = _Topic(name, type_name, msg_class, channel_id,
                        publisher_count=self._node.count_publishers(name))
         self._topics[name] = topic
@@ -290,6 +305,8 @@ class Recorder:
                 self._fail(exc)
                 return
             topic.count += 1
+            if self._live is not None:  # never waits for a client (queued, or dropped)
+                self._live_channels[channel].log(data, log_time=now_ns)
         if first and self._on_first is not None:
             self._on_first(topic.name)
         if time.monotonic() - self._last_flush >= self._flush_period_s:
@@ -356,6 +373,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--scene", default=None,
                         help="scene YAML of a run of the stack: subscribe up front to its "
                              "topics (tamp_planner.ros.interface.stack_topics)")
+    parser.add_argument("--live", default=None, metavar="[HOST:]PORT",
+                        help="also serve every recorded message to Foxglove clients "
+                             "(live.LiveServer; default host 127.0.0.1)")
     parser.add_argument("--drain", type=float, default=DRAIN_S,
                         help="seconds to keep recording after a stop signal (default 0.3)")
     return parser.parse_args(argv)
@@ -371,6 +391,16 @@ def _known_topics(scene_file: str | None) -> list[Any]:
     return stack_topics(o.name for o in load_scene(scene_file).objects)
 
 
+def _live_server(address: str | None) -> Any:
+    """The live view's server for --live, or None."""
+    if address is None:
+        return None
+    from .live import LiveServer, parse_address
+
+    host, port = parse_address(address)
+    return LiveServer(host, port, name="tamp run")
+
+
 def _announce(name: str) -> None:
     print(f"{HEARD}{name}", flush=True)
 
@@ -380,6 +410,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     # the evidence: above a busy machine (its DDS threads, made by rclpy.init, inherit it)
     raise_priority(RECORDER_NICE)
+    try:
+        live = _live_server(args.live)
+    except ValueError as exc:  # live.LiveError: the port is taken, a bad address
+        print(f"{ERROR}{exc}", flush=True)
+        print(f"record: error: {exc}", file=sys.stderr)
+        return 1
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
@@ -391,7 +427,7 @@ def main(argv: list[str] | None = None) -> int:
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     recorder = Recorder(node, args.out, exclude=args.exclude,
-                        known=_known_topics(args.scene), on_first=_announce)
+                        known=_known_topics(args.scene), on_first=_announce, live=live)
     print(f"recording to {recorder.path.resolve()}", flush=True)
     try:
         while not stop.is_set() and recorder.error is None:
@@ -403,6 +439,8 @@ def main(argv: list[str] | None = None) -> int:
             executor.spin_once(timeout_sec=0.02)
     finally:
         counts = recorder.close()
+        if live is not None:
+            live.close()
         print(summary_line(recorder.path, counts), flush=True)
         executor.shutdown()
         node.destroy_node()
@@ -416,10 +454,11 @@ def main(argv: list[str] | None = None) -> int:
 
 def spawn_recorder(out: str | os.PathLike[str], domain_id: int | None = None,
                    exclude: str | None = None, env: dict[str, str] | None = None,
-                   scene: str | os.PathLike[str] | None = None,
+                   scene: str | os.PathLike[str] | None = None, live: str | None = None,
                    **popen_kwargs: Any) -> subprocess.Popen:
     """Start this script as a subprocess (same interpreter); stop it with :func:`stop_recorder`.
-    scene: record a run of the stack on it from its first message (``--scene``)."""
+    scene: record a run of the stack on it from its first message (``--scene``); live:
+    serve it to Foxglove clients on this [HOST:]PORT (``--live``)."""
     cmd = [sys.executable, "-m", "tamp_bringup.record", "--out", str(out)]
     if domain_id is not None:
         cmd += ["--domain", str(domain_id)]
@@ -427,6 +466,8 @@ def spawn_recorder(out: str | os.PathLike[str], domain_id: int | None = None,
         cmd += ["--exclude", exclude]
     if scene:
         cmd += ["--scene", str(scene)]
+    if live:
+        cmd += ["--live", live]
     return subprocess.Popen(cmd, env=env, **popen_kwargs)
 
 

@@ -5,6 +5,13 @@ Script::
     python bringup_scripts/replay.py LOG.mcap [--rate R | --fast] [--topics T ...] [--domain ID]
         [--clock] [--wait-subscribers N] [--wait-timeout S]
 
+    python bringup_scripts/replay.py LOG.mcap --live [[HOST:]PORT] [--rate R] [--once]
+
+With ``--live`` the file is served to Foxglove instead (`live_playback`): open a connection
+to ws://HOST:PORT (default 127.0.0.1:8765) and use its playback controls; nothing is
+published on a ROS graph. It serves until Ctrl-C, or with ``--once`` until it has played
+to the end.
+
 Exit codes: 0 done (also for a truncated file, with a warning), 2 missing/unreadable file or
 bad flag (one-line reason on stderr), 130 interrupted.
 
@@ -28,6 +35,7 @@ from mcap.exceptions import UnsupportedCompressionError
 from tamp_planner.cliargs import OneLineParser, fail
 from tamp_planner.recording import MCAP_MAGIC, ChannelInfo, RecordedMessage, Recording
 
+from .live import DEFAULT_HOST, DEFAULT_PORT, LiveError, check_free, parse_address
 from .mcap_profile import qos_from_yaml, resolve_message_class
 
 REPLAY_DEPTH = 100  # keep-last depth when the recorded history is unknown (remote endpoints)
@@ -218,6 +226,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                         help="before sending, wait until each topic has N subscribers")
     parser.add_argument("--wait-timeout", type=float, default=5.0, metavar="S",
                         help="deadline for --wait-subscribers, seconds (default 5)")
+    parser.add_argument("--live", nargs="?", const=f"{DEFAULT_HOST}:{DEFAULT_PORT}",
+                        default=None, metavar="[HOST:]PORT",
+                        help="serve the file to Foxglove with its playback controls instead "
+                             f"of publishing it (default {DEFAULT_HOST}:{DEFAULT_PORT})")
+    parser.add_argument("--once", action="store_true",
+                        help="with --live: stop once playback reaches the end")
     args = parser.parse_args(argv)
     if args.rate < 0 or args.wait_subscribers < 0 or args.wait_timeout < 0:
         _fail("--rate, --wait-subscribers and --wait-timeout must be >= 0")
@@ -225,6 +239,16 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         _fail("--domain must be in 0..232")
     if args.fast:
         args.rate = 0.0
+    if args.live is not None:
+        if args.fast or args.rate == 0 or args.clock or args.wait_subscribers:
+            _fail("--live plays at a speed > 0 under Foxglove's controls; it takes no --fast, "
+                  "--clock or --wait-subscribers")
+        try:
+            check_free(*parse_address(args.live))
+        except LiveError as err:
+            _fail(f"--live: {err}")
+    elif args.once:
+        _fail("--once goes with --live")
     return args
 
 
@@ -272,10 +296,34 @@ def _run(args: argparse.Namespace, reader: MessageReader,
     return player.counts
 
 
+def _serve(args: argparse.Namespace) -> int:
+    """--live: serve the file to Foxglove until Ctrl-C (or its end, --once)."""
+    import signal
+    import threading
+
+    from .live import announce
+    from .live_playback import serve_recording
+
+    host, port = parse_address(args.live)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    announce(host, port, tool="replay.py")
+    try:
+        sent = serve_recording(Path(args.log), args.topics, host, port, args.rate, args.once,
+                               stop)
+    except (OSError, ValueError) as err:  # LiveError is a ValueError
+        _fail(str(err))
+    print(f"served {sent} messages from {args.log}", flush=True)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Replay the file named on the command line; return the exit code."""
     args = parse_args(argv)
     reader, channels = _open(args)
+    if args.live is not None:
+        return _serve(args)
     try:
         counts = _run(args, reader, channels)
     except KeyboardInterrupt:

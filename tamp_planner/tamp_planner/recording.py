@@ -118,6 +118,12 @@ class Recording:
                 self.damage = ("file ends before its footer" if isinstance(err, EndOfFile)
                                else f"damaged record: {err}")
 
+    def stored_channel(self, channel_id: int) -> tuple[Any, Any]:
+        """The (mcap Channel, Schema or None) records of a channel seen so far, as stored:
+        its encoding, metadata, schema encoding and definition."""
+        channel = self._channel_records[channel_id]
+        return channel, self._schemas.get(channel.schema_id)
+
     def messages(self, topics: Iterable[str] | None = None) -> Iterator[tuple[str, int, Any]]:
         """(topic, log time ns, decoded message) of `topics` (None: all) in file order."""
         from mcap_ros2.decoder import DecoderFactory
