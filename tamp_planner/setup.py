@@ -12,6 +12,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", ["params/planner_node.params.yaml"]),  # params_example's
     ],
     install_requires=["setuptools"],
     # `tamp sweep --ray ADDRESS`: episodes as tasks on a Ray cluster (pip install .[ray])

@@ -12,6 +12,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", ["config/sim_bridge.params.yaml"]),  # params_example's
     ],
     install_requires=["setuptools"],
     zip_safe=True,

@@ -12,7 +12,8 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
-        (f"share/{PACKAGE}/config", ["config/calibration.example.yaml"]),
+        (f"share/{PACKAGE}/config", ["config/calibration.example.yaml",
+                                      "config/ur5_driver.params.yaml"]),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

@@ -39,6 +39,7 @@ from tamp_planner.cliargs import OneLineParser
 
 from .episodes import Stack, episodes, run_episode, with_seed
 from .live import DEFAULT_HOST, DEFAULT_PORT, LiveError, announce, check_free, parse_address
+from .params_file import check_params_file
 from .processes import DOMAIN_IDS, DomainLock, node_commands, node_env, sim_time
 from .summary import report
 from .supervisor import Supervisor
@@ -73,6 +74,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="a planner setting of tamp_planner.config (dt=0.5, physics.timestep="
                         "0.01, ...) for the planner node; physics.* reach the sim bridge too")
+    p.add_argument("--params-file", metavar="FILE",
+                   help="a ROS 2 parameter file for every node (sections by node name: "
+                        "tamp_planner, tamp_sim_bridge, tamp_ur5_driver, /** for all), checked "
+                        "before any starts; bringup's own flags (and their defaults) are "
+                        "given after it and win")
     p.add_argument("--episodes", type=int, default=1, metavar="N",
                    help="run N episodes, seeds seed..seed+N-1, one MCAP each, in one bringup "
                         "(the sim bridge resets between them; at the real cell the operator "
@@ -130,6 +136,8 @@ def run(args: argparse.Namespace) -> int:
         eps = episodes(args, stamp)
         lock = DomainLock(args.domain)
         node_commands(args, eps[0].scene_file)
+        for line in check_params_file(args, eps[0].scene_file):
+            print(f"bringup: warning: {line}", file=sys.stderr)
     except (OSError, ValueError, RuntimeError) as exc:
         print(f"bringup: error: {exc}", file=sys.stderr)
         return 2

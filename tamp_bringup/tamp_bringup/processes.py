@@ -13,6 +13,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from tamp_planner.ros.params_example import scheme_of
+
 from .record import NODE_NAME as RECORDER_NODE
 
 DOMAIN_IDS = range(1, 102)  #: ids a run may take (ROS 2 allows 0-101 on Linux)
@@ -66,32 +68,46 @@ def sim_time(args: argparse.Namespace) -> bool:
     return args.robot == "sim" and args.real_time_factor != 1.0
 
 
-def node_commands(args: argparse.Namespace, scene_file: Path) -> dict[str, list[str]]:
-    """name -> command line of the execution node and the planner node."""
-    settings = [("-p", item.replace("=", ":=", 1)) for item in args.param]
-    physics = [pair for pair in settings if pair[1].startswith("physics.")]
-    planner = [executable("tamp-planner-node"), "--ros-args",
-               "-p", f"scene_file:={scene_file}", "-p", f"planner:={args.planner}",
-               "-p", f"uncertainty:={args.uncertainty}", "-p", f"seed:={args.seed}",
-               "-p", f"use_sim_time:={str(sim_time(args)).lower()}",
-               "-p", f"await_recorder:={RECORDER_NODE}",
-               *(word for pair in settings for word in pair)]
+def node_params(args: argparse.Namespace, scene_file: Path) -> dict[str, list[tuple[str, str]]]:
+    """executable -> the parameters bringup gives that node itself, (name, value as on the
+    command line): the execution node's first, then the planner node's."""
+    settings = [tuple(item.split("=", 1)) for item in args.param]
+    physics = [pair for pair in settings if pair[0].startswith("physics.")]
+    planner = [("scene_file", scene_file), ("planner", args.planner),
+               ("uncertainty", args.uncertainty), ("seed", args.seed),
+               ("use_sim_time", str(sim_time(args)).lower()),
+               ("await_recorder", RECORDER_NODE), *settings]
     if args.robot == "sim":  # the same seed: its execution streams (tamp_planner.streams)
-        execution = [executable("tamp-sim-bridge"), "--ros-args",
-                     "-p", f"scene_file:={scene_file}", "-p", f"seed:={args.seed}",
-                     "-p", f"uncertainty:={args.uncertainty}",
-                     "-p", f"real_time_factor:={args.real_time_factor}",
-                     "-p", f"reality:={args.reality}",
-                     *(word for pair in physics for word in pair)]
-        return {"tamp-sim-bridge": execution, "tamp-planner-node": planner}
-    execution = [executable("tamp-ur5-driver"), "--ros-args",
-                 "-p", f"robot_ip:={args.robot_ip}", "-p", f"mocap_server:={args.mocap_server}",
-                 "-p", f"scene_file:={scene_file}"]
-    if args.calibration:
-        execution += ["-p", f"calibration_file:={args.calibration}"]
-    return {"tamp-ur5-driver": execution, "tamp-planner-node": planner}
+        execution = ("tamp-sim-bridge", [
+            ("scene_file", scene_file), ("seed", args.seed), ("uncertainty", args.uncertainty),
+            ("real_time_factor", args.real_time_factor), ("reality", args.reality), *physics])
+    else:
+        execution = ("tamp-ur5-driver", [
+            ("robot_ip", args.robot_ip), ("mocap_server", args.mocap_server),
+            ("scene_file", scene_file),
+            *([("calibration_file", args.calibration)] if args.calibration else [])])
+    named = {execution[0]: execution[1], "tamp-planner-node": planner}
+    return {exe: [(name, str(value)) for name, value in pairs] for exe, pairs in named.items()}
 
 
+def node_commands(args: argparse.Namespace, scene_file: Path) -> dict[str, list[str]]:
+    """name -> command line of the execution node and the planner node: `--ros-args`, and
+    bringup's own values as `-p NAME:=VALUE`. With --params-file, the file comes first and
+    each value of bringup's follows it twice, as `-p NAME:=VALUE` and `-p NODE:NAME:=VALUE`:
+    rcl applies a node's sections in the order they first appear, the later winning, and the
+    two are the file's `/**` and the node's own section, so bringup's values win wherever
+    those stand in the file (`params_file.check_params_file` refuses a file where another
+    wildcard section would take them over)."""
+    path = getattr(args, "params_file", None)
+    given = [] if path is None else ["--params-file", str(Path(path).resolve())]
+    commands = {}
+    for exe, pairs in node_params(args, scene_file).items():
+        node = scheme_of(exe).node_name
+        prefixes = [""] if path is None else ["", f"{node}:"]
+        commands[exe] = [executable(exe), "--ros-args", *given,
+                         *(w for name, value in pairs for prefix in prefixes
+                           for w in ("-p", f"{prefix}{name}:={value}"))]
+    return commands
 
 
 def stop_process(proc: subprocess.Popen, timeout_s: float = 5.0) -> None:

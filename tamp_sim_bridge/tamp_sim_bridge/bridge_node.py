@@ -44,9 +44,9 @@ from tamp_planner.ros.interface import (
     stamp_problem,
 )
 from tamp_planner.ros.priority import raise_priority
-from tamp_planner.ros.runner import given_params, run_node
+from tamp_planner.ros.runner import given_params, init_node, run_node
 
-from .params import BridgeParams, ParamError, parse_params
+from .params import NODE_NAME, BridgeParams, ParamError, parse_params
 from .sim import (
     CommandLatch,
     DelayLine,
@@ -60,7 +60,6 @@ from .sim import (
     clamp_twist,
 )
 
-NODE_NAME = "tamp_sim_bridge"
 RESET_TIMEOUT_S = 5.0  #: a reset (new scene_file or seed) waits this long for the physics
 _WARN_PERIOD_S = 1.0
 
@@ -69,7 +68,7 @@ class SimBridge(Node):
     """The execution world as a node; raises ParamError before it builds anything."""
 
     def __init__(self, stop: threading.Event) -> None:
-        super().__init__(NODE_NAME, automatically_declare_parameters_from_overrides=True)
+        init_node(self, NODE_NAME)
         self.params: BridgeParams = parse_params(given_params(self))
         p = self.params
         self.limits = Limits(p.max_linear_speed, p.max_yaw_rate, p.max_finger_speed)

@@ -19,31 +19,44 @@ from tamp_planner.ros.params import REQUIRED, ParamError, param
 from tamp_planner.scene import Scene
 from tamp_planner.task import task_of
 
-__all__ = ["BridgeParams", "ParamError", "parse_params"]
+__all__ = ["NODE_NAME", "BridgeParams", "ParamError", "parse_params"]
+
+NODE_NAME = "tamp_sim_bridge"  #: the node's name: its section of a params file
 
 
 @dataclass(frozen=True)
 class BridgeParams:
     """Validated settings of the sim bridge (metres, radians, seconds)."""
 
-    scene_file: str = param(REQUIRED, rp.path)
-    seed: int = param(0, rp.seed, "the episode's seed (its execution and sensing streams)")
+    scene_file: str = param(REQUIRED, rp.path, "the scene YAML the execution world is built "
+                                               "from (settable at run time)",
+                            example="scene.yaml")
+    seed: int = param(0, rp.seed, "the episode's seed (its execution and sensing streams; "
+                                  "settable at run time)")
     uncertainty: float = param(UNCERTAINTY_LEVELS["medium"], rp.uncertainty,
-                               "noise slope b of Eq. 11")
-    real_time_factor: float = param(1.0, rp.positive, "sim s per wall s; != 1 -> /clock")
-    pose_rate_hz: float = param(120.0, rp.positive, "pose and joint-state rate (sim time)")
+                               "noise slope b of Eq. 11: a level name (none, low, medium, "
+                               "high) or a number", example="medium")
+    real_time_factor: float = param(1.0, rp.positive, "sim s per wall s; other than 1: the "
+                                                      "bridge publishes /clock")
+    pose_rate_hz: float = param(120.0, rp.positive, "pose and joint-state rate (Hz of sim "
+                                                    "time)")
     pose_noise_std: float = param(0.0, rp.nonneg, "noise on object x, y (m) and yaw (rad); "
                                                   "0: the reality's")
     pose_latency_s: float = param(0.0, rp.nonneg, "capture to publish delay (sim s); 0: the "
                                                   "reality's")
     reality: Reality = param(PRESETS["exact"], lambda v: _reality(v),
                              "how the cell differs from the planner's model: a preset "
-                             "(exact, mild, lab) or a YAML file")
-    watchdog_s: float = param(0.1, rp.positive, "wall s without a command -> zero")
-    max_linear_speed: float = param(PlannerConfig.max_linear_speed, rp.positive, "m/s")
-    max_yaw_rate: float = param(PlannerConfig.max_yaw_rate, rp.positive, "rad/s")
-    max_finger_speed: float = param(PlannerConfig.max_finger_speed, rp.positive, "m/s")
-    workspace_margin: float = param(0.1, rp.nonneg, "gripper kept within the table + this")
+                             "(exact, mild, lab) or a YAML file", example="exact")
+    watchdog_s: float = param(0.1, rp.positive, "wall s without a command, then the gripper "
+                                                "stops")
+    max_linear_speed: float = param(PlannerConfig.max_linear_speed, rp.positive,
+                                    "commands are clamped to this linear speed (m/s)")
+    max_yaw_rate: float = param(PlannerConfig.max_yaw_rate, rp.positive,
+                                "commands are clamped to this yaw rate (rad/s)")
+    max_finger_speed: float = param(PlannerConfig.max_finger_speed, rp.positive,
+                                    "commands are clamped to this finger speed (m/s)")
+    workspace_margin: float = param(0.1, rp.nonneg, "the gripper is kept within the table "
+                                                    "plus this margin (m)")
     physics: dict = rp.settings("physics.")  #: physics.* settings, as given to the planner
     scene: Scene = field(default=None)  # type: ignore[assignment]  # loaded, not a parameter
     physics_config: PhysicsConfig = field(default=None)  # type: ignore[assignment]

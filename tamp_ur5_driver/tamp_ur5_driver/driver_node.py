@@ -49,17 +49,16 @@ from tamp_planner.ros.interface import (
     stamp_problem,
 )
 from tamp_planner.ros.priority import restore_priority
-from tamp_planner.ros.runner import given_params, run_node
+from tamp_planner.ros.runner import given_params, init_node, run_node
 
 from .arm import ArmLoop, ArmOutputs
 from .kinematics import ToolState
 from .limits import ZERO
 from .mocap import BodyPose, MocapStream
-from .params import DriverParams, parse_params
+from .params import NODE_NAME, DriverParams, parse_params
 from .robotiq import GripperLoop
 from .runtime import ERROR, OK, Health, Latch
 
-NODE_NAME = "tamp_ur5_driver"
 _WARN_PERIOD_S = 1.0
 
 
@@ -71,7 +70,7 @@ class DriverNode(Node):
     """Thin ROS shell around the arm, gripper and motion-capture loops."""
 
     def __init__(self, stop: threading.Event) -> None:
-        super().__init__(NODE_NAME, automatically_declare_parameters_from_overrides=True)
+        init_node(self, NODE_NAME)
         restore_priority()  # DDS threads are up at raised priority; the node's own are not
         self.params: DriverParams = parse_params(given_params(self))
         p, cal = self.params, self.params.calibration

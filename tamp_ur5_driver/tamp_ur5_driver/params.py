@@ -18,17 +18,24 @@ from tamp_planner.scene import Scene
 
 from .calibration import Calibration, CalibrationError, load_calibration
 
-__all__ = ["DriverParams", "ParamError", "parse_params"]
+__all__ = ["NODE_NAME", "DriverParams", "ParamError", "parse_params"]
+
+NODE_NAME = "tamp_ur5_driver"  #: the node's name: its section of a params file
 
 
 @dataclass(frozen=True)
 class DriverParams:
     """Validated settings of the UR5 driver."""
 
-    robot_ip: str = param(REQUIRED, rp.host, "the UR controller (RTDE, dashboard, URCap)")
-    mocap_server: str = param(REQUIRED, rp.host, "the Motive machine streaming NatNet")
-    scene_file: str = param(REQUIRED, rp.path, "its objects are the bodies the planner needs")
-    calibration_file: str = param(REQUIRED, rp.path, "the cell's calibration YAML")
+    robot_ip: str = param(REQUIRED, rp.host, "the UR controller (RTDE, dashboard, URCap)",
+                          example="192.0.2.10")
+    mocap_server: str = param(REQUIRED, rp.host, "the Motive machine streaming NatNet",
+                              example="192.0.2.20")
+    scene_file: str = param(REQUIRED, rp.path, "its objects are the bodies the planner needs",
+                            example="scene.yaml")
+    calibration_file: str = param(REQUIRED, rp.path, "the cell's calibration YAML (see "
+                                                     "config/calibration.example.yaml)",
+                                  example="calibration.yaml")
     scene: Scene = field(default=None)  # type: ignore[assignment]
     calibration: Calibration = field(default=None)  # type: ignore[assignment]
 

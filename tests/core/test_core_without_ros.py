@@ -32,8 +32,12 @@ core = [m.name for m in pkgutil.walk_packages(tamp_planner.__path__, 'tamp_plann
 for name in core:
     importlib.import_module(name)
 assert 'tamp_planner.task.clutter' in core and len(core) > 20, core
-# the node toolkit's parameter scheme is ROS-free too (the bridge's and driver's params use it)
+# the node toolkit's parameter scheme is ROS-free too (the bridge's and driver's params use it),
+# and so are the parameter files: the reader, the planner node's scheme, the examples
 import tamp_planner.ros.params, tamp_sim_bridge.params, tamp_ur5_driver.params
+import tamp_planner.ros.params_file, tamp_planner.ros.planner_params
+from tamp_planner.ros.params_example import NODES, example_yaml
+assert all(example_yaml(s) for s in NODES)
 from tamp_planner.cli import main
 sys.exit(main(['scene', '--scenario', 'push-high', '--seed', '1']))
 """

@@ -24,6 +24,7 @@ import pytest
 from geometry_msgs.msg import PoseStamped
 
 from rostools import START_TIMEOUT_S, Probe, ros_env
+from tamp_planner.ros.params_example import NODES, example_yaml
 
 REPO = Path(__file__).resolve().parents[2]
 WORKSPACE_SRC = REPO / "ros_ws" / "src"
@@ -111,6 +112,9 @@ def test_colcon_builds_every_package_with_its_console_scripts(workspace) -> None
                 / pkg).is_file()
     assert (install / "tamp_ur5_driver" / "share" / "tamp_ur5_driver" / "config"
             / "calibration.example.yaml").is_file()
+    for scheme in NODES:  # each node's example parameter file (params_example)
+        installed = install / scheme.package / scheme.installed
+        assert installed.read_text() == example_yaml(scheme), installed
     assert (install / "setup.sh").is_file()
     changed = workspace["changed"]
     assert changed == [], f"the build wrote into the source tree: {changed}"

@@ -166,7 +166,7 @@ def test_a_client_that_stops_reading_does_not_slow_the_run(tmp_path: Path) -> No
     assert record["success"] and record["recording"] == [], record["recording"]  # whole
     assert "stuck" in said and "dropped" in said, said
     stamps = [t for t, _ in _recorded(mcap, [interface.CMD_VEL])[interface.CMD_VEL]]
-    gaps = [(b - a) / 1e6 for a, b in zip(stamps, stamps[1:])]
+    gaps = [(b - a) / 1e6 for a, b in zip(stamps, stamps[1:], strict=False)]
     assert max(gaps) < 250, max(gaps)  # ms: the stream went on at 50 Hz (20 ms)
 
 

@@ -48,12 +48,15 @@ class _Required:
 REQUIRED: Any = _Required()  #: the default of a parameter that must be given
 
 
-def param(default: object = REQUIRED, check: Check | None = None, doc: str = "") -> Any:
+def param(default: object = REQUIRED, check: Check | None = None, doc: str = "",
+          example: object = None) -> Any:
     """A parameter field: its default (REQUIRED: none), a check that converts the raw value
-    or raises ValueError with the problem (default: the field's type), and a note."""
+    or raises ValueError with the problem (default: the field's type), a note, and how a
+    parameter file writes it (`params_example`): for a REQUIRED one an example value, for
+    a default that is no plain value (a loaded preset) the raw value that gives it."""
     return dataclasses.field(default=None if default is REQUIRED else default,
                              metadata={"required": default is REQUIRED, "check": check,
-                                       "doc": doc})
+                                       "doc": doc, "example": example})
 
 
 def settings(prefix: str = "") -> Any:
@@ -162,7 +165,7 @@ def parse_params(schema: type[T], raw: Mapping[str, object]) -> T:
     if unknown:
         prefix = "" if group is None else group.metadata["settings"]
         extra = "" if group is None else (
-            f", and the planner settings {prefix + '*' if prefix else ''}of tamp_planner.config")
+            f", and the planner settings {prefix + '* ' if prefix else ''}of tamp_planner.config")
         raise ParamError(unknown[0], f"unknown parameter (known: {', '.join(sorted(names))}"
                                      f"{extra})")
     values: dict[str, object] = {}

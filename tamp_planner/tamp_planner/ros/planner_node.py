@@ -22,10 +22,12 @@ another frame, a stamp > 1 s from the node's clock, off the cell, not a unit qua
 the status says why and counts the refused poses (`refused_poses`), and the node keeps
 running.
 
-Parameters (`PlannerNodeParams`): scene_file (required), planner, uncertainty, seed,
-time_limit_s, command_rate_hz, and every planner setting of tamp_planner.config by name
-(dt, n_max, weights.w_edge, physics.timestep, ...), defaulting to the scene task's.
-Unknown or invalid values stop the node at start with exit status 2 and a one-line reason.
+Parameters (`planner_params.PlannerNodeParams`): scene_file (required), planner,
+uncertainty, seed, time_limit_s, command_rate_hz, and every planner setting of
+tamp_planner.config by name (dt, n_max, weights.w_edge, physics.timestep, ...), defaulting
+to the scene task's; from `-p name:=value` or a params file (`--params-file`, an example in
+the package's config/planner_node.params.yaml). Unknown or invalid values stop the node at
+start with exit status 2 and a one-line reason.
 """
 
 from __future__ import annotations
@@ -34,7 +36,6 @@ import json
 import sys
 import threading
 import time
-from dataclasses import dataclass
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
@@ -44,68 +45,36 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from visualization_msgs.msg import MarkerArray
 
-from ..config import TIME_LIMIT_S, UNCERTAINTY_LEVELS, PlannerConfig
+from ..config import PlannerConfig
 from ..episode import EpisodeResult, Interrupted, Names, Observation, Progress, run_loop
 from ..observer import Observer, Sample
-from ..planners import PLANNERS, Decision, make_planner
+from ..planners import Decision, make_planner
 from ..scene import Scene
 from ..streams import episode_streams
-from ..task import task_of
 from ..world import NU, World
 from . import interface
 from .execution import CUT_SHORT, TOOL, TopicExecution
 from .markers import plan_markers, status_msg
-from .params import (
-    REQUIRED,
-    at_least,
-    one_of,
-    param,
-    parse_params,
-    path,
-    planner_config,
-    positive,
-    scene_param,
-    seed,
-    settings,
-    uncertainty,
-)
+from .planner_params import NODE_NAME, PlannerNodeParams, parse_params
 from .priority import raise_priority, restore_priority
-from .runner import given_params, run_node
+from .runner import given_params, init_node, run_node
 from .scene_markers import scene_markers
 
-NODE_NAME = "tamp_planner"
 #: how often (wall s) the stream looks at the node clock under use_sim_time: /clock comes
 #: at the bridge's pose rate (120 Hz of sim time)
 _SIM_POLL_S = 0.001
-
-
-@dataclass(frozen=True)
-class PlannerNodeParams:
-    """The planner node's parameters (m, s, Hz)."""
-
-    scene_file: str = param(REQUIRED, path, "the scene YAML; its objects are the bodies")
-    planner: str = param("tampc", one_of(*PLANNERS))
-    uncertainty: float = param(UNCERTAINTY_LEVELS["medium"], uncertainty,
-                               "b of the planner's evaluation: a level name or a number")
-    seed: int = param(0, seed, "the episode's seed (its planner stream)")
-    time_limit_s: float = param(TIME_LIMIT_S, positive, "planning plus execution (s)")
-    command_rate_hz: float = param(50.0, at_least(50.0), "rate of /tamp/cmd_vel")
-    await_recorder: str = param("", doc="node name of a recorder whose subscriptions must "
-                                        "match the planner's publishers before it acts")
-    await_recorder_s: float = param(15.0, positive, "how long to wait for it (s)")
-    settings: dict = settings()  #: planner settings by flat name, over the task's defaults
 
 
 class PlannerNode(Node):
     """Thin ROS shell around a planner, an observer and the episode loop."""
 
     def __init__(self, stop: threading.Event) -> None:
-        super().__init__(NODE_NAME, automatically_declare_parameters_from_overrides=True)
+        init_node(self, NODE_NAME)
         restore_priority()  # its DDS threads are up at raised priority; the rollouts are not
-        self.params = parse_params(PlannerNodeParams, given_params(self))
+        self.params: PlannerNodeParams = parse_params(given_params(self))
         p = self.params
-        self.scene: Scene = scene_param(p.scene_file)
-        self.cfg: PlannerConfig = planner_config(task_of(self.scene).config, p.settings)
+        self.scene: Scene = p.scene
+        self.cfg: PlannerConfig = p.config
         self.world = World(self.scene, self.cfg.physics)
         self.planner = make_planner(p.planner, self.world, self.cfg, p.uncertainty,
                                     episode_streams(p.seed).planner)

@@ -22,6 +22,7 @@ from collections.abc import Callable
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
 from .params import ParamError
@@ -72,7 +73,7 @@ def _init(args: list[str] | None) -> str | None:
             problem = None
         except RuntimeError as exc:  # RCLError: a malformed --ros-args
             text = str(exc).strip().splitlines()[0] if str(exc).strip() else repr(exc)
-            problem = re.sub(r", at \S+:\d+$", "", text)
+            problem = re.sub(r"(, at \S+:\d+)+$", "", text)
         finally:
             os.dup2(saved, 2)
             os.close(saved)
@@ -104,6 +105,21 @@ def run_node(name: str, make: Callable[[threading.Event], Node], args: list[str]
         restore_priority()  # the main thread only waits
     spin_until(node, stop, node.shutdown)  # type: ignore[attr-defined]
     return node.exit_code()  # type: ignore[attr-defined]
+
+
+def init_node(node: Node, name: str) -> None:
+    """Node.__init__ of `node` as `name`, every parameter it was given declared from its
+    override (command line or params file). A parameter given no value rclpy can declare
+    (an empty list) is a ParamError naming it, not rclpy's ValueError."""
+    try:
+        Node.__init__(node, name, automatically_declare_parameters_from_overrides=True)
+    except ValueError:
+        given = getattr(node, "_parameter_overrides", {})
+        unset = [n for n, p in given.items() if p.type_ is Parameter.Type.NOT_SET]
+        if not unset:
+            raise
+        raise ParamError(unset[0], "has no value a ROS parameter can hold (an empty "
+                                   "list?)") from None
 
 
 def given_params(node: Node) -> dict[str, object]:

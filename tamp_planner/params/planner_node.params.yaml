@@ -1,0 +1,253 @@
+# tamp-planner-node (node tamp_planner): its parameters, as a ROS 2 parameter file. Generated
+#   from tamp_planner.ros.planner_params.PlannerNodeParams by `python -m
+#   tamp_planner.ros.params_example`: change the scheme and rerun it, not this file.
+#
+# Use: tamp-planner-node --ros-args --params-file planner_node.params.yaml [-p NAME:=VALUE ...],
+#   or tamp-bringup --params-file FILE (one file may hold the sections of several nodes, and /**
+#   for all; bringup's own flags win over it).
+#
+# Each parameter is set to its default, a REQUIRED one to an example value. Values are typed as
+#   rcl types them: 1.0 is a number, "1.0" text; a number parameter takes an integer too.
+#
+# The planner settings of tamp_planner.config, by flat name, are commented out: unset, each
+#   takes the scene task's default (said where a task has its own); uncomment one to set it.
+tamp_planner:
+  ros__parameters:
+
+    # REQUIRED (no default; the value here is an example): the scene YAML; its objects are the
+    #   bodies
+    scene_file: scene.yaml
+
+    # the planner: tampc, uampc, mpc (TAMPC is Alg. 1; the others are the baselines of Sec. 7)
+    #   (default tampc)
+    planner: tampc
+
+    # b of the planner's evaluation: a level name (none, low, medium, high), a number or a `tamp
+    #   calibrate` file (default medium)
+    uncertainty: medium
+
+    # the episode's seed (its planner stream) (default 0)
+    seed: 0
+
+    # planning plus execution (s) (default 180.0)
+    time_limit_s: 180.0
+
+    # rate of /tamp/cmd_vel (Hz) (default 50.0)
+    command_rate_hz: 50.0
+
+    # node name of a recorder whose subscriptions must match the planner's publishers before it
+    #   acts ('': none) (default "")
+    await_recorder: ""
+
+    # how long to wait for it (s) (default 15.0)
+    await_recorder_s: 15.0
+
+    # --- planner settings (tamp_planner.config), commented out ---
+
+    # Delta_t, duration of one action (s). chosen: a single 0.5 s push covers a low-accuracy
+    #   table in one action (Fig. 1) at speeds a UR5 reaches. (default 0.5)
+    # dt: 0.5
+
+    # t_rest, settling time after each action before the state is judged (s). chosen: the
+    #   slowest object (friction 0.2) stops within 0.35 s after a 0.8 m/s push. (default 0.4)
+    # t_rest: 0.4
+
+    # Also settle for t_rest before the optimizer's terminal cost. chosen: a fast push's object
+    #   keeps sliding after the gripper stops; judging it in flight misleads the optimizer.
+    #   (default true)
+    # settle_before_terminal: true
+
+    # n_min, n_max: fewest and most actions in a candidate (Alg. 2). chosen: 1 allows the single
+    #   fast push of Fig. 1; 10 gives speeds down to ~0.06 m/s over 0.3 m. (default 1)
+    # n_min: 1
+
+    # see n_min (default 10)
+    # n_max: 10
+
+    # N, number of candidate sequences (Alg. 1). chosen: fast, medium and slow speeds. (default
+    #   5)
+    # n_candidates: 5
+
+    # K, noisy rollouts per optimizer iteration (Alg. 3). paper: "e.g. K=8". (default 8)
+    # k_samples: 8
+
+    # Q, stochastic samples per candidate first action (Alg. 1). chosen: with Q = 10 a fast push
+    #   that throws the object off 1 time in 10 often went unseen; on push-high seeds 0-9 TAMPC
+    #   succeeded 10/10 (medium) and 9/10 (high) with Q = 20, against 8/10 and 8/10. (default
+    #   20)
+    # q_samples: 20
+
+    # Successive halving over the Q samples (`TAMPC.evaluate_first_actions`): Q/4 each, then the
+    #   better half twice as many, until the survivors have Q (60 of 100 outcomes for N = 5, Q =
+    #   20). tuned on seeds 0-19 at medium, with the lookahead: push-high 20/20 with and
+    #   without, push-low 20/20 with and without. (default true)
+    # q_halving: true
+
+    # Chance constraint (beyond the paper, `TAMPC.screen`): a candidate whose share of sampled
+    #   next states with an object outside the safe zone exceeds this may not be chosen (where
+    #   none qualifies, the least risky may). 1.0: off, the paper's rule. chosen with
+    #   risk_confirm_samples on push-high tuning seeds 0-149 at medium (docs/planner.md, "Why
+    #   TAMPC dropped the object"): 3 drops with the paper's rule, 4 with the constraint alone,
+    #   1 with its confirmation samples. (default 0.0)
+    # risk_unsafe_share: 0.0
+
+    # More samples where the risk is: the candidate about to be chosen is first sampled this
+    #   many more times per m/s of its first action's speed (rounded up), and the chance
+    #   constraint judged over all its samples; one that fails gives way to the next best. The
+    #   outcomes' tail is heavy and grows with speed (a 0.5 m/s push leaves the safe zone 1 time
+    #   in 6, a 0.1 m/s push almost never), so Q = 20 often misses it. 0: no confirmation.
+    #   chosen: 400 (80 more at 0.2 m/s, 200 at 0.5 m/s). (default 400.0)
+    # risk_confirm_samples: 400.0
+
+    # The chance constraint counts a sample as unsafe this far (m) inside the safe zone already
+    #   (an object at the margin has no safe push left on a narrow table). Not tuned: 0.
+    #   (default 0.0)
+    # risk_buffer_m: 0.0
+
+    # I_max, optimizer iterations (Alg. 3). chosen: enough to fix the straight line's aim.
+    #   (default 6; clutter task: 3)
+    # i_max: 6
+
+    # C_thresh: stop optimizing once the avoidable cost (total minus n*k_act) is below this.
+    #   chosen: the constant k_act per action cannot be optimized away, so it is left out.
+    #   (default 0.05)
+    # c_thresh: 0.05
+
+    # Greedy update (Eq. 8) or MPPI-weighted (Eq. 9). paper: greedy for K=8. (default greedy)
+    # update: greedy
+
+    # lambda of Eq. 9. chosen: of the order of one action's cost. (default 1.0)
+    # mppi_lambda: 1.0
+
+    # Sampling std of the linear velocity variation, relative to the candidate's speed, and its
+    #   floor (m/s). chosen: explores aim and speed in proportion to the push. (default 0.25)
+    # nu_linear_rel: 0.25
+
+    # see nu_linear_rel (default 0.01)
+    # nu_linear_min: 0.01
+
+    # Sampling std of the yaw-rate variation (rad/s). chosen. (default 0.2)
+    # nu_yaw: 0.2
+
+    # Sampling std of the finger velocity variation (m/s). chosen: 0. The candidates open the
+    #   hand and the episode closes it for the grasp; the approach cost does not depend on the
+    #   fingers, so sampling them (0.02 m/s was tried) only let them drift shut. (default 0.0)
+    # nu_finger: 0.0
+
+    # MPC's quasi-static pushing speed (m/s) (Sec. 7). chosen on tuning seeds 0-39: the fastest
+    #   of 0.02, 0.03, 0.045 and 0.06 that kept success (push-high at b = 0, medium, high:
+    #   40/40, 39/40, 39/40 at 0.06 against 40/40 each at 0.03, in 12.5 s instead of 27 s;
+    #   push-low medium 40/40 both). 0.06 is also where quasi-static ends: an object of the
+    #   lowest friction (mu 0.2) slides v^2 / (2 mu g) = 0.9 mm after the pusher stops. (default
+    #   0.06)
+    # mpc_speed: 0.06
+
+    # MPC's horizon in actions. 0 (the default): derived at every decision, enough actions to
+    #   cover the task's path from where it stands at mpc_speed (path length / (mpc_speed x
+    #   dt)), as the paper's MPC plans to the goal. n >= 1: at most n (a fixed count of 10, 0.15
+    #   m, fell short of the 0.30-0.37 m pushes, and its terminal cost then drove the optimizer
+    #   to speed up). (default 0)
+    # mpc_horizon: 0
+
+    # MPC's speed ceiling (m/s): its optimizer never pushes faster, as the paper's MPC uses only
+    #   slow actions (Sec. 1, 7); an object of mu 0.2 slides 2.6 mm after a push at 0.1 m/s. 0:
+    #   no ceiling beyond max_linear_speed. chosen with mpc_speed (5/3 of it); at 0.03 m/s a
+    #   ceiling of 0.05 changed no outcome on push-high tuning seeds 0-39 (40/40 with or without
+    #   at b = 0 and medium), and without one actions reached 0.084. (default 0.1)
+    # mpc_max_speed: 0.1
+
+    # Beside the warm start, MPC also optimizes a fresh quasi-static sequence and keeps the
+    #   cheaper. chosen on push-high tuning seeds 0-39 at b = 0: the warm start alone succeeded
+    #   35/40 at 0.03 m/s and 37/40 at 0.06 (runs crept for 200 actions a few mm short of the
+    #   goal, their cost below c_thresh, or dropped); with the fresh sequence, 40/40 at both.
+    #   (default true)
+    # mpc_fresh: true
+
+    # Command limits of the planar gripper (m/s, rad/s, m/s). chosen: UR5 tool speeds. (default
+    #   1.0)
+    # max_linear_speed: 1.0
+
+    # see max_linear_speed (default 1.5)
+    # max_yaw_rate: 1.5
+
+    # see max_linear_speed (default 0.1)
+    # max_finger_speed: 0.1
+
+    # Physics threads for batched rollouts; None = every core. chosen. (default 0, standing for
+    #   None)
+    # nthread: 0
+
+    # Decide during the previous action (`tamp_planner.lookahead`): prepare decision k+1 from
+    #   the resting state the planning world predicts for action k, then keep it when the
+    #   observation is within lookahead_keep_m (m) of the prediction, re-evaluate its candidates
+    #   within lookahead_replan_m, and re-plan beyond. False: every decision from scratch once
+    #   the objects rest. tuned on TAMPC at medium, push-high seeds 0-19 and push-changing seeds
+    #   0-9: re-planning beyond 1, 2 and 5 cm and never gave 20/20 and 9/10, 19/20 and 10/10,
+    #   20/20 and 10/10, 20/20 (push-high only); 5 cm re-plans 9% of the decisions (1 cm: 66%).
+    #   A prediction error below 2 mm is rare at medium (3 in 100). (default true)
+    # lookahead: true
+
+    # see lookahead (default 0.002)
+    # lookahead_keep_m: 0.002
+
+    # see lookahead (default 0.05)
+    # lookahead_replan_m: 0.05
+
+    # w_e, edge cost weight. chosen: one sample outside the safe zone must outweigh several
+    #   extra actions (k_act), so that risky fast pushes lose on narrow tables. (default 100.0)
+    # weights.w_edge: 100.0
+
+    # k in w_e*exp(k*d_P) (1/m). chosen: cost grows e-fold every 2.5 cm past the safe zone.
+    #   (default 40.0)
+    # weights.k_edge: 40.0
+
+    # w_s, environment disturbance weight (1/m^2). chosen: small; motion of other objects.
+    #   (default 1.0)
+    # weights.w_disturb: 1.0
+
+    # k_act, constant cost per action. chosen: the unit against which time is traded. (default
+    #   1.0)
+    # weights.k_act: 1.0
+
+    # w_f, terminal cost weight (1/m^2). chosen: 3 cm outside the goal costs about one action.
+    #   (default 1000.0)
+    # weights.w_final: 1000.0
+
+    # w_phi, weight of the gripper-to-target angle in the grasp terminal cost (m^2/rad^2).
+    #   (default 0.05)
+    # weights.w_phi: 0.05
+
+    # Physics step h (s). chosen: the largest step whose planning error against a 1 ms reference
+    #   stays bounded (tests/core/test_physics_accuracy.py); speed is mostly physics. (default
+    #   0.005; clutter task: 0.01)
+    # physics.timestep: 0.005
+
+    # tau, the period over which the variance b*||u|| of Eq. 11 accrues (s): a physics step h
+    #   gets variance b*||u||*h/tau, so the spread does not depend on h. chosen (the paper gives
+    #   no step): docs/results.md ("How the chosen constants were chosen") (default 0.05)
+    # physics.noise_period: 0.05
+
+    # r in ||u|| = ||(vx, vy, r*yaw_rate, finger_rate)||: the yaw rate enters the noise as the
+    #   speed of the fingertips (m). chosen: docs/results.md ("How the chosen constants ...")
+    #   (default 0.075)
+    # physics.noise_yaw_radius: 0.075
+
+    # Objects get the noise only while the gripper's centre is within this distance (m) of them
+    #   (plus their footprint radius); None = every object at every step, as Eq. 11 reads.
+    #   chosen: None for push, 0.15 for clutter: docs/results.md ("How the chosen constants
+    #   ...") (default 0.0, standing for None; clutter task: 0.15)
+    # physics.noise_reach: 0.0
+
+    # Constraint solver iterations. chosen: contacts here are few and simple. (default 30)
+    # physics.solver_iterations: 30
+
+    # Gain of the gripper's velocity actuators (N*s/m, N*m*s/rad). chosen: tracks the commanded
+    #   velocity within a few ms against the heaviest object (0.8 kg). (default 800.0)
+    # physics.gripper_kv: 800.0
+
+    # Friction of the table surface; MuJoCo takes the larger of two touching geoms, so a low
+    #   table value lets each object's own coefficient (0.2-0.6) govern. chosen. (default 0.1)
+    # physics.table_friction: 0.1
+
+    # Friction of the gripper's palm and fingers. chosen: rubber-padded fingers. (default 0.8)
+    # physics.gripper_friction: 0.8
