@@ -23,7 +23,8 @@ the batch.
 This module is the command line and the batch loop (`run`); the rest is in `processes`
 (domains, child commands), `supervisor` (bringup's own node, the wait for the end),
 `recorder_watch`, `episodes` (one episode from start to stop) and `summary` (the record,
-the recording check, the exit status).
+the recording check, the exit status). `--check` runs the preflight instead (`preflight`:
+connect to everything a run needs, move nothing; exit 0 all ok, 3 any failed).
 """
 
 
@@ -91,6 +92,13 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--json", action="store_true",
                    help="print the run's record (EpisodeResult + mcap, robot, wall_time_s) "
                         "as the last line")
+    p.add_argument("--check", action="store_true",
+                   help="preflight: connect to everything a run needs and move nothing (ur5: "
+                        "controller, control program, RTDE rate, gripper, Motive and the "
+                        "bodies, calibration, ROS domain; sim: the bridge's streams, the "
+                        "scene); a line per check; exit 0 all ok, 3 any failed")
+    p.add_argument("--check-seconds", type=float, default=3.0, metavar="S",
+                   help="--check: how long each rate is measured (default 3 s)")
     args = p.parse_args(argv)
     from tamp_planner.config import parse_uncertainty
     from tamp_planner.reality import RealityError, load_reality
@@ -115,6 +123,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         p.error("--robot ur5 needs --robot-ip, --mocap-server and --calibration")
     if not args.real_time_factor > 0 or args.real_time_factor == float("inf"):
         p.error("--real-time-factor must be a finite number > 0")
+    if not 0.2 <= args.check_seconds <= 60:
+        p.error("--check-seconds must be in 0.2..60")
     if args.episodes < 1:
         p.error("--episodes must be >= 1")
     if not 0 < args.timeout < float("inf"):
@@ -178,7 +188,12 @@ def run(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point."""
-    return run(parse_args(argv))
+    args = parse_args(argv)
+    if args.check:  # the preflight (preflight.py): nothing else starts
+        from .preflight import run_check
+
+        return run_check(args)
+    return run(args)
 
 
 if __name__ == "__main__":

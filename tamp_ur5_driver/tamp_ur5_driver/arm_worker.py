@@ -14,6 +14,14 @@ Requests and replies are pickled tuples over a socketpair (multiprocessing Conne
   ("kick",)                               -> ("ok" | "refused", state)   kickWatchdog
   ("state",)                              -> ("ok", state)
   ("close",)                              -> ("ok", None)   speedStop, stopScript, disconnect
+The preflight check (preflight.py) connects without moving anything:
+  ("receive", host, rate_hz)              -> ("ok", state)   RTDEReceive alone (read-only)
+  ("control",)                            -> ("ok", state)   RTDEControl on top: ur_rtde uploads
+                                                             its control script, which waits
+  ("stop_script",)                        -> ("ok", state)   stopScript alone (it never moved)
+  ("sample", seconds)                     -> ("ok", [s, ...])   the distinct RTDE timestamps
+                                                             (controller s) seen meanwhile
+  ("dashboard", host, [query, ...])       -> ("ok", {query: answer})   read-only queries only
 Any exception comes back as ("error", text). `state` is a dict: see `read_state`.
 The worker exits when the driver closes the connection or dies (PR_SET_PDEATHSIG).
 Run: python -m tamp_ur5_driver.arm_worker FD
@@ -26,6 +34,10 @@ import signal
 import sys
 import time
 from multiprocessing.connection import Connection
+
+#: the dashboard server's queries the preflight may ask (none of them changes anything)
+DASHBOARD_QUERIES = ("polyscopeVersion", "robotmode", "safetymode", "running", "programState")
+SAMPLE_POLL_S = 0.0005  #: how often ("sample", ...) reads the RTDE timestamp
 
 #: RTDE outputs the driver reads (robot state and tool)
 VARIABLES = ["timestamp", "actual_TCP_pose", "actual_TCP_speed", "robot_mode", "safety_mode",
@@ -41,14 +53,35 @@ def _die_with_parent() -> None:
 
 
 class Arm:
-    """The two ur_rtde interfaces of one connection to the controller."""
+    """The two ur_rtde interfaces of one connection to the controller (control=False: the
+    receive interface alone, until `add_control`)."""
 
-    def __init__(self, host: str, rate_hz: float) -> None:
-        import rtde_control
+    def __init__(self, host: str, rate_hz: float, control: bool = True) -> None:
         import rtde_receive
 
+        self.host, self.rate_hz = host, rate_hz
         self.receive = rtde_receive.RTDEReceiveInterface(host, rate_hz, VARIABLES)
-        self.control = rtde_control.RTDEControlInterface(host, rate_hz)
+        self.control = None
+        if control:
+            self.add_control()
+
+    def add_control(self) -> None:
+        """Open the control interface: ur_rtde uploads its control script, which then runs
+        waiting for commands (it moves nothing by itself)."""
+        import rtde_control
+
+        self.control = rtde_control.RTDEControlInterface(self.host, self.rate_hz)
+
+    def sample(self, seconds: float) -> list[float]:
+        """The distinct RTDE timestamps (controller s) seen while polling for seconds."""
+        stamps: list[float] = []
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            t = self.receive.getTimestamp()
+            if not stamps or t != stamps[-1]:
+                stamps.append(t)
+            time.sleep(SAMPLE_POLL_S)
+        return stamps
 
     def read_state(self) -> dict:
         """The latest RTDE sample and the connection state."""
@@ -58,32 +91,59 @@ class Arm:
                 "robot_mode": r.getRobotMode(), "safety_mode": r.getSafetyMode(),
                 "safety_status_bits": r.getSafetyStatusBits(),
                 "runtime_state": r.getRuntimeState(), "robot_status_bits": r.getRobotStatus(),
-                "connected": bool(r.isConnected() and self.control.isConnected())}
+                "connected": bool(r.isConnected() and (self.control is None
+                                                      or self.control.isConnected()))}
 
     def close(self) -> None:
         """Stop the tool, end the control script and disconnect."""
         try:
-            if self.control.isConnected():
+            if self.control is not None and self.control.isConnected():
                 self.control.speedStop(2.0)
                 self.control.stopScript()
         finally:
-            self.control.disconnect()
+            if self.control is not None:
+                self.control.disconnect()
             self.receive.disconnect()
+
+
+def dashboard(host: str, queries: list[str]) -> dict[str, object]:
+    """Ask the dashboard server (port 29999) read-only queries (DASHBOARD_QUERIES)."""
+    import dashboard_client
+
+    refused = [q for q in queries if q not in DASHBOARD_QUERIES]
+    if refused:
+        raise ValueError(f"not a read-only dashboard query: {refused[0]!r}")
+    client = dashboard_client.DashboardClient(host)
+    client.connect()
+    try:
+        return {q: getattr(client, q)() for q in queries}
+    finally:
+        client.disconnect()
 
 
 def handle(arm: Arm | None, request: tuple) -> tuple[Arm | None, tuple]:
     """Carry out one request; returns the (possibly new) arm and the reply."""
     op = request[0]
-    if op == "connect":
+    if op in ("connect", "receive"):
         if arm is not None:
             arm.close()
-        arm = Arm(*request[1:])
+        arm = Arm(*request[1:3], control=op == "connect")
         return arm, ("ok", arm.read_state())
+    if op == "dashboard":
+        return arm, ("ok", dashboard(request[1], list(request[2])))
     if arm is None:
         return arm, ("error", "not connected")
     if op == "close":
         arm.close()
         return None, ("ok", None)
+    if op == "control":
+        arm.add_control()
+        return arm, ("ok", arm.read_state())
+    if op == "stop_script":
+        done = arm.control is not None and arm.control.stopScript() is not False
+        return arm, ("ok" if done else "refused", arm.read_state())
+    if op == "sample":
+        return arm, ("ok", arm.sample(float(request[1])))
     done = True
     if op == "speedl":
         done = arm.control.speedL(list(request[1]), float(request[2]), 0.0)

@@ -241,6 +241,21 @@ def parse_calibration(raw: object) -> Calibration:
     )
 
 
+_OPTIONAL = {"gripper": (GripperCalibration, _GRIPPER), "mocap": (MocapCalibration, _MOCAP),
+             "robot": (RobotCalibration, _ROBOT)}
+
+
+def optional_section(raw: object, name: str
+                     ) -> GripperCalibration | MocapCalibration | RobotCalibration:
+    """One optional section (gripper, mocap or robot) of a parsed file on its own: its
+    settings (the defaults where it is absent), or CalibrationError naming its bad field.
+    The preflight check reaches the cell with these even when another section is bad."""
+    if not isinstance(raw, Mapping):
+        raise CalibrationError("", f"must be a mapping of sections, got {type_name(raw)}")
+    kind, checks = _OPTIONAL[name]
+    return kind(**_section(raw, name, checks, set()))
+
+
 def load_calibration(path: str) -> Calibration:
     """Read and validate a calibration file. Every failure is a CalibrationError with a
     one-line message: a bad field, or a file that cannot be read or is no YAML."""

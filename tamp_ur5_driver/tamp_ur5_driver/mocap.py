@@ -17,6 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from natnet import DataDescriptions, DataFrame, NatNetClient, NatNetError
+from natnet.data_frame import FrameSuffix
 
 from .calibration import MocapCalibration
 from .geometry import Transform
@@ -48,6 +49,14 @@ def local_address_for(server: str) -> str:
         probe.close()
 
 
+def natnet_client(server: str, cal: MocapCalibration, local: str = "") -> NatNetClient:
+    """A unicast NatNet client for Motive at server (not connected yet); local: this
+    machine's address towards it ("": the calibration's, or the one on the route)."""
+    return NatNetClient(server_ip_address=server,
+                        local_ip_address=local or cal.local_address or local_address_for(server),
+                        command_port=cal.command_port, use_multicast=False)
+
+
 class TickRate:
     """Motive's high-resolution clock rate (ticks/s), from mid-exposure ticks against frame
     timestamps over the longest baseline seen."""
@@ -65,6 +74,16 @@ class TickRate:
         elif timestamp - self.first[0] > 1e-3 and ticks > self.first[1]:
             self.hz = (ticks - self.first[1]) / (timestamp - self.first[0])
         return self.hz
+
+
+def motive_latency(suffix: FrameSuffix, ticks: TickRate) -> float | None:
+    """Motive's own latency of a frame (s): transmit minus mid-exposure in its
+    high-resolution clock (NatNet 3 and later; `ticks` learns the clock's rate); None
+    where the frame does not give it."""
+    hz = ticks.update(suffix.timestamp, suffix.stamp_camera_mid_exposure or 0)
+    if hz and suffix.stamp_transmit and suffix.stamp_transmit >= suffix.stamp_camera_mid_exposure:
+        return (suffix.stamp_transmit - suffix.stamp_camera_mid_exposure) / hz
+    return None
 
 
 class MocapStream:
@@ -105,12 +124,8 @@ class MocapStream:
             self.on_body(BodyPose(name, tuple(pose.translation.tolist()), pose.quat(), stamp))
 
     def _stamp(self, frame: DataFrame, arrival: float) -> float:
-        s = frame.suffix
-        latency = 0.0
-        hz = self._ticks.update(s.timestamp, s.stamp_camera_mid_exposure or 0)
-        if hz and s.stamp_transmit and s.stamp_transmit >= s.stamp_camera_mid_exposure:
-            latency = (s.stamp_transmit - s.stamp_camera_mid_exposure) / hz
-        return self._clock.stamp(s.timestamp, arrival, latency)
+        latency = motive_latency(frame.suffix, self._ticks) or 0.0
+        return self._clock.stamp(frame.suffix.timestamp, arrival, latency)
 
     # --- the connection ------------------------------------------------------------------
     def run(self, stop: threading.Event) -> None:
@@ -119,8 +134,7 @@ class MocapStream:
         while not stop.is_set():
             with self._lock:
                 self.names = {}  # Motive may have changed its assets meanwhile
-            client = NatNetClient(server_ip_address=self.server, local_ip_address=self.local,
-                                  command_port=self.cal.command_port, use_multicast=False)
+            client = natnet_client(self.server, self.cal, self.local)
             client.on_data_description_received_event.handlers.append(self._on_descriptions)
             client.on_data_frame_received_event.handlers.append(self._on_frame)
             try:

@@ -12,7 +12,10 @@ frame timestamp (s since the server started, at capture), and the high-resolutio
 mid-exposure, data-received and transmit stamps (ticks of a 10 MHz clock).
 
 Bodies are given in Motive's world frame (y up by default in Motive). `frames` records
-(frame number, capture wall time time.time()) for tests to check stamps against.
+(frame number, capture wall time time.time()) for tests to check stamps against. A body
+named in `untracked` goes out with its tracking-valid flag off (Motive sees too few of its
+markers); `send_every = n` sends only every n-th frame (frames lost on the way: a slow
+stream, while Motive's frame numbers and timestamps still count every frame).
 """
 
 from __future__ import annotations
@@ -49,6 +52,8 @@ class FakeNatNetServer(Closing):
         #: NAT_CONNECT requests to lose (unanswered; keep-alives still subscribe the
         #: sender, so frames reach it before any server info)
         self.lose_connects = 0
+        self.untracked: set[str] = set()  #: bodies sent with the tracking-valid flag off
+        self.send_every = 1  #: send every n-th frame only (n > 1: a slow stream)
         self._t0_wall = time.time()
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self._sock.bind((HOST, port))  # no SO_REUSEADDR: a second server must fail loudly
@@ -126,7 +131,7 @@ class FakeNatNetServer(Closing):
             elif delay < -0.5:  # far behind: skip ahead
                 start, number = time.time() - self.latency_s, 0
                 continue
-            if self.paused:
+            if self.paused or number % self.send_every:
                 continue
             self._broadcast(self._frame(number, capture))
             with self.lock:
@@ -143,11 +148,11 @@ class FakeNatNetServer(Closing):
 
     def _frame(self, number: int, capture_wall: float) -> bytes:
         with self.lock:
-            bodies = list(self.bodies.values())
+            bodies = [(*pose, name not in self.untracked) for name, pose in self.bodies.items()]
         out = struct.pack("<III", number, 0, 0)  # frame, marker sets, unlabeled markers
         out += struct.pack("<I", len(bodies))
-        for body_id, (pos, quat) in enumerate(bodies, start=1):
-            out += struct.pack("<I3f4ffH", body_id, *pos, *quat, 0.0002, 0x01)
+        for body_id, (pos, quat, tracked) in enumerate(bodies, start=1):
+            out += struct.pack("<I3f4ffH", body_id, *pos, *quat, 0.0002, int(tracked))
         out += struct.pack("<IIII", 0, 0, 0, 0)  # skeletons, labeled markers, plates, devices
         t_capture = capture_wall - self._t0_wall
         ticks = round(t_capture * TICK_HZ)

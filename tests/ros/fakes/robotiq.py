@@ -5,7 +5,9 @@ Protocol as the URCap serves it: `SET VAR value [VAR value ...]\\n` -> `ack`,
 requested position; GET: the actual one, 0 open .. 255 closed), SPE, FOR, STA (0 reset,
 1 activating, 3 active), PRE (echo of the requested position), OBJ (0 moving, 3 at the
 requested position), FLT. Once active and with GTO 1, the fingers travel towards the
-requested position at a speed set by SPE (20-150 mm/s of the 85 mm stroke).
+requested position at a speed set by SPE (20-150 mm/s of the 85 mm stroke). A new fake
+is not activated (STA 0), as a gripper after power-up; `activated=True` starts it active
+(STA 3), as one activated since.
 """
 
 from __future__ import annotations
@@ -23,10 +25,11 @@ SPEED_RANGE = (0.020, 0.150)  #: stroke speed at SPE 0 and 255 (m/s)
 class FakeRobotiq(Closing):
     """The gripper and its socket. Use as a context manager, or call close()."""
 
-    def __init__(self, port: int = 63352, position: int = 0, activation_s: float = 0.2) -> None:
+    def __init__(self, port: int = 63352, position: int = 0, activation_s: float = 0.2,
+                 activated: bool = False) -> None:
         self.lock = threading.Lock()
-        self.registers = {"ACT": 0, "GTO": 0, "PRE": position, "SPE": 0, "FOR": 0, "STA": 0,
-                          "OBJ": 3, "FLT": 0, "ATR": 0}
+        self.registers = {"ACT": int(activated), "GTO": 0, "PRE": position, "SPE": 0, "FOR": 0,
+                          "STA": 3 if activated else 0, "OBJ": 3, "FLT": 0, "ATR": 0}
         self.position = float(position)
         self.activation_s = activation_s
         self.sets: list[tuple[float, dict[str, int]]] = []  #: every SET: (monotonic s, values)

@@ -23,7 +23,10 @@ What ur_rtde 1.6 needs from a controller, and what this serves (all on `_net.HOS
 The tool is kinematic: its velocity ramps to the target at the commanded acceleration and
 its pose (base frame: position and rotation vector) integrates that velocity.
 Tests read `events` (what arrived when), the tool pose, and can drop every connection
-(`drop_connections`) or raise a protective stop.
+(`drop_connections`) or raise a protective stop. For the preflight check the controller can
+also withhold what the check looks at: `start_programs = False` leaves an uploaded program
+unstarted (as a controller in Local mode or with a popup open does), `rtde_every = n` sends
+only every n-th RTDE data package (a slow stream).
 """
 
 from __future__ import annotations
@@ -84,6 +87,8 @@ for _i in range(48):
 REALTIME = {24, 11, 9, 10, 6, 25, 26, 27, 38, 58, 66, 67, 68, 69, 70, 71}
 SPEEDL, SPEED_STOP, STOPL, PROTECTIVE_STOP, SET_WATCHDOG, STOP_SCRIPT = 10, 15, 33, 31, 35, 255
 ROBOT_RUNNING, SAFETY_NORMAL, SAFETY_PROTECTIVE_STOP = 7, 1, 3
+ROBOT_MODES = {-1: "NO_CONTROLLER", 0: "DISCONNECTED", 1: "CONFIRM_SAFETY", 2: "BOOTING",
+               3: "POWER_OFF", 4: "POWER_ON", 5: "IDLE", 6: "BACKDRIVE", 7: "RUNNING"}
 PLAYING, STOPPED = 2, 1
 
 
@@ -184,6 +189,8 @@ class FakeURController(Closing):
         self.tool = Tool(np.array(pose, dtype=float))
         self.robot_mode, self.safety_mode = ROBOT_RUNNING, SAFETY_NORMAL
         self.program_running = False
+        self.start_programs = True  #: False: an uploaded program is not started
+        self.rtde_every = 1  #: send every n-th of a client's data packages (n > 1: slow)
         self.scripts: list[str] = []  #: every program uploaded, in full
         self.watchdog_hz = 0.0  #: armed RTDE watchdog (0: off)
         self._executing = False
@@ -373,6 +380,9 @@ class FakeURController(Closing):
     def _start_program(self, text: str) -> None:
         with self.lock:
             self.scripts.append(text)
+            if not self.start_programs:
+                self.events.append(Event(time.monotonic(), "program_not_started"))
+                return
             self.program_running = True
             self._executing = self._stopping = False
             self.watchdog_hz = 0.0
@@ -396,7 +406,7 @@ class FakeURController(Closing):
                 self.safety_mode = SAFETY_NORMAL
         replies = {
             "PolyscopeVersion": POLYSCOPE,
-            "robotmode": "Robotmode: RUNNING",
+            "robotmode": f"Robotmode: {ROBOT_MODES.get(self.robot_mode, self.robot_mode)}",
             "safetymode": "Safetymode: NORMAL" if self.safety_mode == SAFETY_NORMAL
             else "Safetymode: PROTECTIVE_STOP",
             "running": f"Program running: {str(running).lower()}",
@@ -434,7 +444,7 @@ class FakeURController(Closing):
             sessions = list(self._sessions)
             values = self._outputs()
         for session in sessions:
-            if session.started and self._ticks % session.period_ticks == 0:
+            if session.started and self._ticks % (session.period_ticks * self.rtde_every) == 0:
                 session.send(DATA, b"\x01" + self._pack(session, values))
 
     def _check_watchdog(self) -> None:
