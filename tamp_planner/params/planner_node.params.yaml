@@ -104,6 +104,16 @@ tamp_planner:
     #   (default 0.0)
     # risk_buffer_m: 0.0
 
+    # Parameter uncertainty in the samples (beyond the paper, `tamp_planner.prior`): a prior
+    #   over the cell's model, a YAML file in the style of a reality (friction_scale,
+    #   mass_scale, table_friction_scale, size_error_m, com_offset_m), from which the planner
+    #   draws param_variants model variants at its start; its Q samples (and confirmation
+    #   samples) go round them. "": none, the nominal model only (the paper's). (default "")
+    # param_prior: ""
+
+    # see param_prior (default 4)
+    # param_variants: 4
+
     # I_max, optimizer iterations (Alg. 3). chosen: enough to fix the straight line's aim.
     #   (default 6; clutter task: 3)
     # i_max: 6

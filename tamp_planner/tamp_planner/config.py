@@ -159,6 +159,13 @@ class PlannerConfig:
     #: already (an object at the margin has no safe push left on a narrow table). Not
     #: tuned: 0.
     risk_buffer_m: float = 0.0
+    #: Parameter uncertainty in the samples (beyond the paper, `tamp_planner.prior`): a
+    #: prior over the cell's model, a YAML file in the style of a reality (friction_scale,
+    #: mass_scale, table_friction_scale, size_error_m, com_offset_m), from which the planner
+    #: draws param_variants model variants at its start; its Q samples (and confirmation
+    #: samples) go round them. "": none, the nominal model only (the paper's).
+    param_prior: str = ""
+    param_variants: int = 4
     #: I_max, optimizer iterations (Alg. 3). chosen: enough to fix the straight line's aim.
     i_max: int = 6
     #: C_thresh: stop optimizing once the avoidable cost (total minus n*k_act) is below this.
@@ -235,6 +242,7 @@ class PlannerConfig:
             "risk_unsafe_share": 0.0 <= self.risk_unsafe_share <= 1.0,
             "risk_confirm_samples": self.risk_confirm_samples >= 0,
             "risk_buffer_m": self.risk_buffer_m >= 0,
+            "param_variants": self.param_variants >= 1,
             "i_max": self.i_max >= 0,
             "update": self.update in ("greedy", "mppi"),
             "mppi_lambda": self.mppi_lambda > 0,

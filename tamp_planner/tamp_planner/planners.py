@@ -16,6 +16,7 @@ from .actions import get_action_sequences, quasi_static_sequence
 from .config import PlannerConfig
 from .cost import edge_distance, trajectory_costs
 from .optimizer import Optimized, TrajectoryOptimizer
+from .prior import VariantRollouts, load_prior
 from .rollout import Rollouts
 from .world import NU, World
 
@@ -61,10 +62,18 @@ class Planner:
         self.rollouts = rollouts or Rollouts(world, cfg.nthread)
         self.optimizer = TrajectoryOptimizer(world, self.rollouts, cfg)
         self._warm: np.ndarray | None = None
+        #: where the Q samples run: the nominal pool, or variants drawn from a prior
+        self.sample_pool: Rollouts | VariantRollouts = self.rollouts
+        if cfg.param_prior:
+            self.sample_pool = VariantRollouts(world, load_prior(cfg.param_prior),
+                                               cfg.param_variants, rng.spawn(1)[0],
+                                               cfg.nthread, self.rollouts)
 
     def close(self) -> None:
         """Release the rollout threads."""
         self.rollouts.close()
+        if self.sample_pool is not self.rollouts:
+            self.sample_pool.close()
 
     def decide(self, state: np.ndarray) -> Decision:
         """Choose the next action from the observed state (nstate,)."""
@@ -155,8 +164,9 @@ class TAMPC(Planner):
         cfg = self.cfg
         controls = np.repeat(first, q, axis=0)[:, None, :]
         ones = np.ones(len(controls), dtype=int)
-        bounds, settled = self.rollouts.sequences(state, controls, ones, cfg.steps_per_action,
-                                                  cfg.settle_steps, self.b, self.rng)
+        bounds, settled = self.sample_pool.sequences(state, controls, ones,
+                                                     cfg.steps_per_action, cfg.settle_steps,
+                                                     self.b, self.rng)
         costs = trajectory_costs(self.world, bounds, ones, cfg.weights, settled,
                                  with_terminal=False)
         return costs.total.reshape(len(first), q), settled.reshape(len(first), q, -1)
