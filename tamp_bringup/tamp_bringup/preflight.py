@@ -32,6 +32,7 @@ from pathlib import Path
 from tamp_ur5_driver.preflight import RATE_TOLERANCE, Check, failed, passed
 
 from .processes import DomainLock, exit_words, node_commands, node_env, stop_process
+from .supervisor import Spinner
 
 DISCOVERY_S = 3.0  #: the graph is read this long after the probe starts: discovery on one
 #: machine takes 0.1-0.3 s, now and then 2-3 s (measured here); a publisher seen ends it
@@ -49,7 +50,6 @@ class GraphProbe:
     def __init__(self, domain: int) -> None:
         import rclpy
         from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
         from rclpy.signals import SignalHandlerOptions
 
@@ -60,16 +60,7 @@ class GraphProbe:
         self.started = time.monotonic()
         self.lock = threading.Lock()
         self.heard: dict[str, list[tuple[float, float]]] = {}  #: topic -> (arrival, stamp s)
-        self._executor = SingleThreadedExecutor(context=self.context)
-        self._executor.add_node(self.node)
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def _spin(self) -> None:
-        try:
-            self._executor.spin()
-        except Exception:  # the context shut down
-            pass
+        self._spinner = Spinner(rclpy, self.node, self.context)
 
     def publishers(self, topics: list[str]) -> dict[str, int]:
         """Publishers of each topic on the domain: once discovery had DISCOVERY_S since the
@@ -108,10 +99,7 @@ class GraphProbe:
 
     def close(self) -> None:
         """Stop spinning and shut the context down."""
-        self._executor.shutdown(timeout_sec=1.0)
-        self._rclpy.try_shutdown(context=self.context)
-        self._thread.join(timeout=5.0)
-        self.node.destroy_node()
+        self._spinner.close()
 
 
 # --- scene and domain ---------------------------------------------------------------------

@@ -24,6 +24,33 @@ class Watch:
             self.state, self.values = "waiting", {}
 
 
+class Spinner:
+    """A node of its own rclpy context, spun by an executor on a thread of its own until
+    close() (bringup's supervisor, the preflight's graph probe)."""
+
+    def __init__(self, rclpy: Any, node: Any, context: Any) -> None:
+        from rclpy.executors import SingleThreadedExecutor
+
+        self._rclpy, self.node, self.context = rclpy, node, context
+        self._executor = SingleThreadedExecutor(context=context)
+        self._executor.add_node(node)
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        try:
+            self._executor.spin()
+        except Exception:  # the context shut down
+            pass
+
+    def close(self) -> None:
+        """Stop spinning, shut the context down and destroy the node."""
+        self._executor.shutdown(timeout_sec=1.0)
+        self._rclpy.try_shutdown(context=self.context)  # wakes the spinning thread
+        self._thread.join(timeout=5.0)  # before the interpreter exits (else std::terminate)
+        self.node.destroy_node()
+
+
 class Supervisor:
     """A small rclpy node: watches /tamp/status and can stop the gripper itself. With
     sim_time its clock is the bridge's /clock, so that its commands are stamped on the
@@ -33,7 +60,6 @@ class Supervisor:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
         from rclpy.parameter import Parameter
         from rclpy.signals import SignalHandlerOptions
@@ -62,16 +88,7 @@ class Supervisor:
 
         self.node.create_subscription(DiagnosticArray, interface.STATUS, on_status,
                                       interface.RELIABLE_QOS)
-        self._executor = SingleThreadedExecutor(context=self.context)
-        self._executor.add_node(self.node)
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def _spin(self) -> None:
-        try:
-            self._executor.spin()
-        except Exception:  # context shut down
-            pass
+        self._spinner = Spinner(rclpy, self.node, self.context)
 
     def stop_gripper(self, seconds: float = 0.3) -> None:
         """Stream zero velocity for a moment (the execution node also stops on silence)."""
@@ -108,10 +125,7 @@ class Supervisor:
 
     def close(self) -> None:
         """Shut the node down."""
-        self._executor.shutdown(timeout_sec=1.0)
-        self._rclpy.try_shutdown(context=self.context)  # wakes the spinning thread
-        self._thread.join(timeout=5.0)  # before the interpreter exits (else std::terminate)
-        self.node.destroy_node()
+        self._spinner.close()
 
 
 
