@@ -81,6 +81,9 @@ def live_run(tmp_path_factory: pytest.TempPathFactory) -> dict:
     tmp = tmp_path_factory.mktemp("live")
     port, mcap, out = _free_port(), tmp / "run.mcap", tmp / "client.jsonl"
     client = _client(port, out, WATCHED, "--try-commands")
+    # and beside it a second client that subscribes to every topic, stops reading its
+    # socket and drops the connection mid-run
+    stuck = _client(port, tmp / "stuck.jsonl", [], "--all", "--stuck", "--drop-after", "4")
     try:
         done = subprocess.run(BRINGUP + ["--scenario", "push-low", "--seed", "3", "--record",
                                          str(mcap), "--domain", bringup_domain(92), "--json",
@@ -88,10 +91,12 @@ def live_run(tmp_path_factory: pytest.TempPathFactory) -> dict:
                               capture_output=True, text=True, timeout=240, env=ros_env(92))
         said, _ = client.communicate(timeout=30)
     finally:
-        if client.poll() is None:
-            client.kill()
-    return {"done": done, "said": said, "mcap": mcap, "lines": _lines(out), "port": port,
-            "tmp": tmp}
+        for proc in (client, stuck):
+            if proc.poll() is None:
+                proc.kill()
+        stuck_said, _ = stuck.communicate(timeout=30)
+    return {"done": done, "said": said, "stuck_said": stuck_said, "mcap": mcap,
+            "lines": _lines(out), "port": port, "tmp": tmp}
 
 
 def test_the_live_view_shows_every_message_as_recorded(live_run: dict) -> None:
@@ -148,23 +153,13 @@ def test_the_view_is_read_only_and_says_who_tried(live_run: dict) -> None:
     assert all(line.endswith("the view is read-only") for line in refusals)
 
 
-def test_a_client_that_stops_reading_does_not_slow_the_run(tmp_path: Path) -> None:
-    port, mcap = _free_port(), tmp_path / "stuck.mcap"
-    # subscribes to every topic, stops reading its socket, and drops the connection mid-run
-    client = _client(port, tmp_path / "stuck.jsonl", [], "--all", "--stuck", "--drop-after", "4")
-    try:
-        done = subprocess.run(BRINGUP + ["--scenario", "push-low", "--seed", "3", "--record",
-                                         str(mcap), "--domain", bringup_domain(93), "--json",
-                                         "--live", str(port)],
-                              capture_output=True, text=True, timeout=240, env=ros_env(93))
-    finally:
-        if client.poll() is None:
-            client.kill()
-        said, _ = client.communicate(timeout=30)
+def test_a_client_that_stops_reading_does_not_slow_the_run(live_run: dict) -> None:
+    done, mcap = live_run["done"], live_run["mcap"]
     assert done.returncode == 0, done.stdout + done.stderr
     record = json.loads(done.stdout.strip().splitlines()[-1])
     assert record["success"] and record["recording"] == [], record["recording"]  # whole
-    assert "stuck" in said and "dropped" in said, said
+    assert "stuck" in live_run["stuck_said"] and "dropped" in live_run["stuck_said"], (
+        live_run["stuck_said"])
     stamps = [t for t, _ in _recorded(mcap, [interface.CMD_VEL])[interface.CMD_VEL]]
     gaps = [(b - a) / 1e6 for a, b in zip(stamps, stamps[1:], strict=False)]
     assert max(gaps) < 250, max(gaps)  # ms: the stream went on at 50 Hz (20 ms)
