@@ -83,18 +83,19 @@ def live_run(tmp_path_factory: pytest.TempPathFactory) -> dict:
     client = _client(port, out, WATCHED, "--try-commands")
     # and beside it a second client that subscribes to every topic, stops reading its
     # socket and drops the connection mid-run
-    stuck = _client(port, tmp / "stuck.jsonl", [], "--all", "--stuck", "--drop-after", "4")
+    stuck = _client(port, tmp / "stuck.jsonl", [], "--all", "--stuck", "--drop-after", "2")
+    said = stuck_said = ""
     try:
         done = subprocess.run(BRINGUP + ["--scenario", "push-low", "--seed", "3", "--record",
                                          str(mcap), "--domain", bringup_domain(92), "--json",
                                          "--live", str(port)],
                               capture_output=True, text=True, timeout=240, env=ros_env(92))
         said, _ = client.communicate(timeout=30)
+        stuck_said, _ = stuck.communicate(timeout=30)  # it drops 2 s after it got stuck
     finally:
         for proc in (client, stuck):
             if proc.poll() is None:
                 proc.kill()
-        stuck_said, _ = stuck.communicate(timeout=30)
     return {"done": done, "said": said, "stuck_said": stuck_said, "mcap": mcap,
             "lines": _lines(out), "port": port, "tmp": tmp}
 
