@@ -31,6 +31,10 @@ DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 8765
 BACKLOG = 1024  #: messages queued per client; beyond, the oldest is dropped
 CLOSE_DRAIN_S = 0.2  #: s a watched server waits at close for its clients' queues
+#: s close() waits for the server to stop: the SDK's stop waits on every client's close
+#: handshake, which a client that has stopped reading never completes (measured: 26 s,
+#: until that client dropped); beyond this the server is left to the process's exit
+CLOSE_TIMEOUT_S = 1.0
 SUBPROTOCOL = "foxglove.sdk.v1"  #: what the SDK's server accepts (wire: ws-protocol v1)
 #: how the SDK logs the error status it sends a client whose request it refuses
 _SENT_ERROR = "Sending error to client "
@@ -185,13 +189,19 @@ class LiveServer:
 
     def close(self) -> None:
         """Stop serving; a watched server first gives its clients `CLOSE_DRAIN_S` to take
-        what is queued for them."""
+        what is queued for them. Returns within `CLOSE_TIMEOUT_S` more, whatever a client
+        does (a stuck one is left behind, and goes with the process)."""
         if self._closed:
             return
         self._closed = True
         if self.watchers.count > 0:
             time.sleep(CLOSE_DRAIN_S)
-        self.server.stop()
+        stopping = threading.Thread(target=self.server.stop, daemon=True)
+        stopping.start()
+        stopping.join(CLOSE_TIMEOUT_S)
+        if stopping.is_alive():
+            print(f"live view: a client has stopped reading; not waiting for it after "
+                  f"{CLOSE_TIMEOUT_S:g} s", file=sys.stderr, flush=True)
 
 
 def announce(host: str, port: int, tool: str) -> None:

@@ -81,9 +81,10 @@ def live_run(tmp_path_factory: pytest.TempPathFactory) -> dict:
     tmp = tmp_path_factory.mktemp("live")
     port, mcap, out = _free_port(), tmp / "run.mcap", tmp / "client.jsonl"
     client = _client(port, out, WATCHED, "--try-commands")
-    # and beside it a second client that subscribes to every topic, stops reading its
-    # socket and drops the connection mid-run
-    stuck = _client(port, tmp / "stuck.jsonl", [], "--all", "--stuck", "--drop-after", "2")
+    # and beside it a second client that subscribes to every topic and stops reading its
+    # socket, still stuck when the run ends (the SDK's stop waits for it: the recorder
+    # must not)
+    stuck = _client(port, tmp / "stuck.jsonl", [], "--all", "--stuck", "--drop-after", "60")
     said = stuck_said = ""
     try:
         done = subprocess.run(BRINGUP + ["--scenario", "push-low", "--seed", "3", "--record",
@@ -91,11 +92,11 @@ def live_run(tmp_path_factory: pytest.TempPathFactory) -> dict:
                                          "--live", str(port)],
                               capture_output=True, text=True, timeout=240, env=ros_env(92))
         said, _ = client.communicate(timeout=30)
-        stuck_said, _ = stuck.communicate(timeout=30)  # it drops 2 s after it got stuck
     finally:
         for proc in (client, stuck):
             if proc.poll() is None:
                 proc.kill()
+        stuck_said, _ = stuck.communicate(timeout=30)
     return {"done": done, "said": said, "stuck_said": stuck_said, "mcap": mcap,
             "lines": _lines(out), "port": port, "tmp": tmp}
 
@@ -159,8 +160,8 @@ def test_a_client_that_stops_reading_does_not_slow_the_run(live_run: dict) -> No
     assert done.returncode == 0, done.stdout + done.stderr
     record = json.loads(done.stdout.strip().splitlines()[-1])
     assert record["success"] and record["recording"] == [], record["recording"]  # whole
-    assert "stuck" in live_run["stuck_said"] and "dropped" in live_run["stuck_said"], (
-        live_run["stuck_said"])
+    assert "stuck" in live_run["stuck_said"], live_run["stuck_said"]
+    assert "dropped" not in live_run["stuck_said"]  # still connected, not reading, at the end
     stamps = [t for t, _ in _recorded(mcap, [interface.CMD_VEL])[interface.CMD_VEL]]
     gaps = [(b - a) / 1e6 for a, b in zip(stamps, stamps[1:], strict=False)]
     assert max(gaps) < 250, max(gaps)  # ms: the stream went on at 50 Hz (20 ms)
