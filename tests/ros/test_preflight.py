@@ -70,7 +70,14 @@ def test_a_healthy_cell_passes_every_check_and_nothing_moves(scene, files) -> No
     assert values["control program"]["dashboard_running"] is True and uploaded == 1
 
 
-@pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
+#: the longest cases (ur_rtde's fixed 5 s wait for its script; the NatNet ones) run in
+#: `make test-slow`, to keep the default suite's time; the other five stay in it
+SLOW_CASES = ("program not running", "body not tracked", "slow NatNet stream")
+
+
+@pytest.mark.parametrize("case", [
+    pytest.param(c, id=c.name, marks=[pytest.mark.slow] if c.name in SLOW_CASES else [])
+    for c in CASES])
 def test_each_withheld_thing_fails_its_check_and_the_others_report(scene, files,
                                                                    case: Case) -> None:
     with fake_cell(scene, case.activated) as cell:
