@@ -152,12 +152,13 @@ def run(args: argparse.Namespace) -> int:
         print(f"bringup: error: {exc}", file=sys.stderr)
         return 2
     if args.live is not None:
+        host, port = parse_address(args.live)  # checked by parse_args
         try:
-            check_free(*parse_address(args.live))
+            check_free(host, port)
         except LiveError as exc:
             print(f"bringup: error: {exc}", file=sys.stderr)
             return 2
-        announce(*parse_address(args.live), tool="bringup")
+        announce(host, port, tool="bringup")
     interrupted = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: interrupted.set())

@@ -35,7 +35,6 @@ CLOSE_DRAIN_S = 0.2  #: s a watched server waits at close for its clients' queue
 #: handshake, which a client that has stopped reading never completes (measured: 26 s,
 #: until that client dropped); beyond this the server is left to the process's exit
 CLOSE_TIMEOUT_S = 1.0
-SUBPROTOCOL = "foxglove.sdk.v1"  #: what the SDK's server accepts (wire: ws-protocol v1)
 #: how the SDK logs the error status it sends a client whose request it refuses
 _SENT_ERROR = "Sending error to client "
 #: what it logs beside that for the same refusal (not said twice)
