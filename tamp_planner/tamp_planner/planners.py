@@ -182,15 +182,23 @@ class TAMPC(Planner):
         running, samples, eligible = self.evaluate_first_actions(state, first, opt.values[:, 0])
         values = running + opt.values[:, 0]
         chosen, share = self.screen(state, first, values, samples, eligible)
+        action, info = first[chosen].copy(), {}
+        if self.cfg.risk_fallback and share > self.cfg.risk_unsafe_share:
+            chosen, action, drawn, info = self.fallback(state, first, values, opt.values[:, 0],
+                                                        samples)
+            samples = samples.copy()
+            samples[chosen] = drawn
         self._warm = opt.controls[chosen, 1: opt.lengths[chosen]].copy()
-        return Decision(first[chosen].copy(), values, chosen, opt, samples, 0.0,
+        return Decision(action, values, chosen, opt, samples, 0.0,
                         {"iterations": opt.iterations, "n_actions": opt.lengths.tolist(),
-                         "unsafe_share": share})
+                         "unsafe_share": share, **info})
 
-    def unsafe_share(self, samples: np.ndarray) -> np.ndarray:
+    def unsafe_share(self, samples: np.ndarray, buffer: float | None = None) -> np.ndarray:
         """(...,) the share of sampled states (..., Q, nstate) with an object outside the
-        safe zone shrunk by `risk_buffer_m` (d_P > 0: beyond the margin, or fallen)."""
-        d = edge_distance(self.world, self.world.object_positions(samples), self.cfg.risk_buffer_m)
+        safe zone shrunk by `buffer` m (default `risk_buffer_m`; d_P > 0: beyond the margin,
+        or fallen). buffer = -safe_margin: off the table itself, or fallen."""
+        buffer = self.cfg.risk_buffer_m if buffer is None else buffer
+        d = edge_distance(self.world, self.world.object_positions(samples), buffer)
         return (d > 0).any(axis=-1).mean(axis=-1)
 
     def screen(self, state: np.ndarray, first: np.ndarray, values: np.ndarray,
@@ -222,18 +230,54 @@ class TAMPC(Planner):
     CONFIRM_BATCHES = 4
 
     def _confirm(self, state: np.ndarray, action: np.ndarray, share: float, q: int,
-                 extra: int) -> float:
-        """The unsafe share of first action (NU,) over its q samples (of share `share`) and
-        up to `extra` more drawn now; early, once it exceeds risk_unsafe_share for good."""
+                 extra: int, buffer: float | None = None) -> float:
+        """The unsafe share (`unsafe_share`'s buffer) of first action (NU,) over its q
+        samples (of share `share`) and up to `extra` more drawn now; early, once it exceeds
+        risk_unsafe_share for good."""
         limit = self.cfg.risk_unsafe_share * (q + extra)
         unsafe, drawn = share * q, 0
         size = math.ceil(extra / self.CONFIRM_BATCHES)
         while drawn < extra and unsafe <= limit:
             k = min(size, extra - drawn)
             _, more = self._sample_first(state, action[None], k)
-            unsafe += float(self.unsafe_share(more[0])) * k
+            unsafe += float(self.unsafe_share(more[0], buffer)) * k
             drawn += k
         return unsafe / (q + drawn)
+
+    #: the fallback's slower versions of each candidate's first action: its velocity times
+    #: these, for the same dt (noise grows with ||u||, Eq. 11, and a shorter push ends nearer)
+    FALLBACK_SCALES = (0.5, 0.25)
+
+    def fallback(self, state: np.ndarray, first: np.ndarray, values: np.ndarray,
+                 rest: np.ndarray, samples: np.ndarray
+                 ) -> tuple[int, np.ndarray, np.ndarray, dict]:
+        """Where no candidate meets the chance constraint on the safe zone (the object is
+        in the margin, or every push may put it there): first keep it on the table. The
+        same constraint on dropping it (a sample off the table or fallen, with its
+        confirmation samples), over the candidates' first actions and their slower versions
+        (FALLBACK_SCALES), in order of value (running cost over their samples plus the rest
+        of the candidate's value, `rest` (N,)); where none meets it, the least likely to drop.
+        Returns (candidate, action (NU,), its samples (Q, nstate), info: drop_share,
+        fallback_scale)."""
+        q, off_table = samples.shape[1], -self.world.scene.safe_margin
+        options = [(float(values[i]), i, 1.0, first[i], samples[i]) for i in range(len(first))]
+        for scale in self.FALLBACK_SCALES:
+            slowed = first.copy()
+            slowed[:, :3] *= scale
+            costs, drawn = self._sample_first(state, slowed, q)
+            options += [(float(costs[i].mean() + rest[i]), i, scale, slowed[i], drawn[i])
+                        for i in range(len(first))]
+        judged = []
+        for value, i, scale, action, drawn in sorted(options, key=lambda o: (o[0], -o[2])):
+            share = float(self.unsafe_share(drawn, off_table))
+            extra = math.ceil(self.cfg.risk_confirm_samples * np.linalg.norm(action[:2]) - 1e-9)
+            if extra > 0 and share <= self.cfg.risk_unsafe_share:
+                share = self._confirm(state, action, share, q, extra, off_table)
+            if share <= self.cfg.risk_unsafe_share:
+                return i, action.copy(), drawn, {"drop_share": share, "fallback_scale": scale}
+            judged.append((share, value, i, scale, action, drawn))
+        share, _, i, scale, action, drawn = min(judged, key=lambda j: j[:2])
+        return i, action.copy(), drawn, {"drop_share": share, "fallback_scale": scale}
 
     def reevaluate(self, decision: Decision, state: np.ndarray) -> Decision:
         """The prepared candidates judged again from the observed state: their whole
