@@ -104,6 +104,13 @@ tamp_planner:
     #   (default 0.0)
     # risk_buffer_m: 0.0
 
+    # Where no candidate meets the chance constraint: the constraint on dropping the object
+    #   instead (off the table or fallen), over the candidates' first actions and their versions
+    #   at half and a quarter of the speed (`TAMPC.fallback`), where the paper's rule and False
+    #   take the least risky candidate by the safe zone, which from the margin was a fast push
+    #   that threw the object in 40% of its samples. (default true)
+    # risk_fallback: true
+
     # Parameter uncertainty in the samples (beyond the paper, `tamp_planner.prior`): a prior
     #   over the cell's model, a YAML file in the style of a reality (friction_scale,
     #   mass_scale, table_friction_scale, size_error_m, com_offset_m), from which the planner
