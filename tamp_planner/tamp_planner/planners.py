@@ -254,9 +254,11 @@ class TAMPC(Planner):
         """Where no candidate meets the chance constraint on the safe zone (the object is
         in the margin, or every push may put it there): first keep it on the table. The
         same constraint on dropping it (a sample off the table or fallen, with its
-        confirmation samples), over the candidates' first actions and their slower versions
-        (FALLBACK_SCALES), in order of value (running cost over their samples plus the rest
-        of the candidate's value, `rest` (N,)); where none meets it, the least likely to drop.
+        confirmation samples), over the candidates' first actions, then their slower
+        versions (FALLBACK_SCALES), the fastest first and by value within a speed (running
+        cost over their samples plus the rest of the candidate's value, `rest` (N,)): slow
+        down only as far as keeping it on the table needs. Where none meets it, the least
+        likely to drop.
         Returns (candidate, action (NU,), its samples (Q, nstate), info: drop_share,
         fallback_scale)."""
         q, off_table = samples.shape[1], -self.world.scene.safe_margin
@@ -268,7 +270,7 @@ class TAMPC(Planner):
             options += [(float(costs[i].mean() + rest[i]), i, scale, slowed[i], drawn[i])
                         for i in range(len(first))]
         judged = []
-        for value, i, scale, action, drawn in sorted(options, key=lambda o: (o[0], -o[2])):
+        for value, i, scale, action, drawn in sorted(options, key=lambda o: (-o[2], o[0])):
             share = float(self.unsafe_share(drawn, off_table))
             extra = math.ceil(self.cfg.risk_confirm_samples * np.linalg.norm(action[:2]) - 1e-9)
             if extra > 0 and share <= self.cfg.risk_unsafe_share:

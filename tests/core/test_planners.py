@@ -195,7 +195,7 @@ def test_from_the_margin_the_fallback_keeps_the_object_on_the_table_by_pushing_s
     """No candidate can keep the object in the safe zone (it starts in the margin, 1.5 cm
     in): the fallback judges drops instead. The cheapest push, 0.7 m/s along the strip,
     looks safe on its Q samples but its confirmation samples throw the object off (about 4%
-    of its outcomes at this speed); a slower version of it is chosen, not the still one."""
+    of its outcomes at this speed): a slower version of it is chosen."""
     scene = make_scene("push-high", 0)
     cfg = config_of(scene)
     world = World(scene, cfg.physics)
@@ -203,12 +203,11 @@ def test_from_the_margin_the_fallback_keeps_the_object_on_the_table_by_pushing_s
     y = float(world.object_positions(x0)[0, 1])
     x0 = world.with_poses(x0, objects=np.array([[0.09, y, 0.0]]),
                           gripper=[0.09, y - 0.13, 0.0, 0.05])
-    first = np.array([[0.03, 0.7, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]])
+    first = np.array([[0.03, 0.7, 0.0, 0.0]])
     planner = make_planner("tampc", world, cfg, 0.075, np.random.default_rng(0))
     _, samples = planner._sample_first(x0, first, cfg.q_samples)
     assert (planner.unsafe_share(samples) == 1.0).all()  # all in the margin
-    values, rest = np.array([-1000.0, 1000.0]), np.array([0.0, 1000.0])
-    chosen, action, drawn, info = planner.fallback(x0, first, values, rest, samples)
+    chosen, action, drawn, info = planner.fallback(x0, first, np.zeros(1), np.zeros(1), samples)
     assert chosen == 0 and info["fallback_scale"] < 1.0 and info["drop_share"] == 0.0
     assert np.allclose(action, first[0] * info["fallback_scale"])
     assert planner.unsafe_share(drawn, -world.scene.safe_margin) == 0.0
