@@ -2,11 +2,13 @@
 # The calibration experiments of docs/calibration.md, resumable:
 # each bringup run is skipped when its record is there. MCAP recordings stay in runs/ (not
 # committed: 1-2 MB each); their records, the calibrations and plots are committed here.
-#   1. recovering a known b: the exact reality with a true b of 0.05, then 0.1, while the
-#      planner assumes medium; 10 push-high runs each on evaluation seeds 100000-100009.
+#   1. recovering a known b: the exact reality with a true b of 0.05, 0.1, then 0.15, while
+#      the planner assumes medium; 10 push-high runs each on evaluation seeds 100000-100009.
 #   2. closing the loop on lab: 5 push-high runs on tuning seeds 0-4 to calibrate b (a
 #      calibration is tuning), then TAMPC with that b, with b = 0 and with b = high on
-#      lab, 20 evaluation seeds each (in-process sweep).
+#      lab, 20 evaluation seeds each (in-process sweep). Its committed files are older
+#      than part 1's (lab.json's reading is the covariance about the samples' mean):
+#      remove them to run it again.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 PY=.venv/bin/python
@@ -23,8 +25,9 @@ runs() {  # runs NAME REALITY SEED...
 }
 runs true_b005 $OUT/true_b005.yaml $(seq 100000 100009)
 runs true_b010 $OUT/true_b010.yaml $(seq 100000 100009)
+runs true_b015 $OUT/true_b015.yaml $(seq 100000 100009)
 runs lab lab 0 1 2 3 4
-for name in true_b005 true_b010 lab; do
+for name in true_b005 true_b010 true_b015 lab; do
   [ -f $OUT/$name.json ] && continue  # already calibrated
   .venv/bin/tamp calibrate runs/calibration/$name/*.mcap --out $OUT/$name.json > $OUT/$name.txt
 done

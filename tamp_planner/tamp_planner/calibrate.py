@@ -4,7 +4,8 @@ Per executed action of a recording (on the cell's clock, `_cell_clock`): the tar
 pose before it, the gripper's motion as the robot reported it (turned into the commands
 that reproduce it), and the rest pose after. The planning world predicts the action
 deterministically (the residual r, (2,) m) and with noisy rollouts on the objects only at
-each slope of SCATTER_B (the model's scatter S(b), interpolated in b). The model says
+each slope of SCATTER_B (the model's scatter S(b) about that prediction, interpolated in
+b). The model says
 r ~ N(0, S(b) + R), R the motion-capture noise of the rest poses; b maximizes that
 likelihood over all actions, its 95% interval joins the profile and bootstrap intervals,
 and a fit per speed bin gives the verdict. Actions that leave the table are left out.
@@ -212,12 +213,13 @@ def actions_of(run: Run, scene: Scene, cfg: PlannerConfig, pool: Rollouts,
         if not (_on_table(world, predicted[None])[0] and _on_table_xy(world, after[None, :2])[0]):
             continue  # a drop, observed or predicted: the scatter's law is not Eq. 11's there
         seed = int(rng.integers(2**63))  # common random numbers across the slopes
+        centre = world.object_positions(predicted)[target, :2]
         model = np.array([_scatter(world, pool.run(
             x0, np.broadcast_to(ctrl, (K_ROLLOUTS, *ctrl.shape)), b,
-            np.random.default_rng(seed))[:, -1]) for b in SCATTER_B])
+            np.random.default_rng(seed))[:, -1], centre) for b in SCATTER_B])
         if np.isnan(model).any():
             continue
-        residual = after[:2] - world.object_positions(predicted)[target, :2]
+        residual = after[:2] - centre
         speed = float(np.mean([np.linalg.norm(v[:2]) for v in moving]))
         out.append(Action(residual, model, np.diag(var + var0), speed))
     return out
@@ -252,14 +254,18 @@ def _on_table(world: World, states: np.ndarray) -> np.ndarray:
     return _on_table_xy(world, pos[:, :2]) & (pos[:, 2] > rest - 0.02)
 
 
-def _scatter(world: World, states: np.ndarray) -> np.ndarray:
-    """(2, 2) covariance (m^2) of the target's x, y over the noisy outcomes that keep it on
-    the table (NaN if fewer than half do): a sample that falls off drifts without end and
-    would swamp the covariance."""
+def _scatter(world: World, states: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """(2, 2) second moment (m^2) of the target's x, y about centre (2,) (m, the
+    deterministic prediction) over the noisy outcomes that keep it on the table (NaN if
+    fewer than half do: a sample that falls off drifts without end and would swamp it).
+    About the prediction, not the samples' own mean: the residual is measured from the
+    prediction, and noise also shifts the mean outcome (a pushed object loses contact and
+    slides short), so a covariance about the mean left that shift to b and read it high."""
     kept = states[_on_table(world, states)]
     if len(kept) < len(states) / 2:
         return np.full((2, 2), np.nan)
-    return np.cov(world.object_positions(kept)[:, world.target_index, :2].T)
+    d = world.object_positions(kept)[:, world.target_index, :2] - centre
+    return d.T @ d / len(d)
 
 
 def loglik(actions: list[Action], b: np.ndarray) -> np.ndarray:

@@ -34,7 +34,9 @@ TRUE_B = (0.05, 0.1)
 FIXTURES = Path(__file__).resolve().parents[1] / "data" / "calibration"
 #: true b -> the band of b that `tamp calibrate --seed 0..19` gives on FIXTURES (0.0672 to
 #: 0.0867, and 0.1105 to 0.1298: results/calibration/spread/mc.jsonl), widened by half its
-#: width each side for another machine's rounding
+#: width each side for another machine's rounding. Measured with the model's scatter about
+#: its samples' mean; about the deterministic prediction (today's), seed 0 gives 0.061 and
+#: 0.111, inside it, and the bias bounds below hold it as they held the earlier reading
 BAND = {0.05: (0.0575, 0.0964), 0.1: (0.1009, 0.1394)}
 #: the band must lie within these multiples of the truth. The estimator reads high: over 20
 #: sets of 4 tuning seeds its median is 1.33x a true 0.05 and 1.20x a true 0.1, and its 95%
