@@ -216,7 +216,7 @@ class TAMPC(Planner):
         judged: dict[int, float] = {}
         for i in order:
             share = float(self.unsafe_share(samples[i]))
-            extra = math.ceil(cfg.risk_confirm_samples * np.linalg.norm(first[i, :2]) - 1e-9)
+            extra = self._confirmations(first[i])
             if extra > 0 and share <= cfg.risk_unsafe_share:
                 share = self._confirm(state, first[i], share, samples.shape[1], extra)
             if share <= cfg.risk_unsafe_share:
@@ -224,6 +224,14 @@ class TAMPC(Planner):
             judged[i] = share
         best = min(judged, key=lambda i: (judged[i], values[i]))
         return best, judged[best]
+
+    def _confirmations(self, action: np.ndarray) -> int:
+        """How many confirmation samples first action (NU,) gets: risk_confirm_samples per
+        m/s of its speed, rounded up; none where every sample is the same outcome (b = 0
+        and no prior: more of them would repeat the Q samples' verdict)."""
+        if self.b == 0.0 and self.sample_pool is self.rollouts:
+            return 0
+        return math.ceil(self.cfg.risk_confirm_samples * np.linalg.norm(action[:2]) - 1e-9)
 
     #: confirmation samples are drawn in this many batches, stopping at the first batch
     #: after which the candidate can no longer meet the constraint
@@ -272,7 +280,7 @@ class TAMPC(Planner):
         judged = []
         for value, i, scale, action, drawn in sorted(options, key=lambda o: (-o[2], o[0])):
             share = float(self.unsafe_share(drawn, off_table))
-            extra = math.ceil(self.cfg.risk_confirm_samples * np.linalg.norm(action[:2]) - 1e-9)
+            extra = self._confirmations(action)
             if extra > 0 and share <= self.cfg.risk_unsafe_share:
                 share = self._confirm(state, action, share, q, extra, off_table)
             if share <= self.cfg.risk_unsafe_share:

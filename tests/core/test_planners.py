@@ -212,3 +212,24 @@ def test_from_the_margin_the_fallback_keeps_the_object_on_the_table_by_pushing_s
     assert np.allclose(action, first[0] * info["fallback_scale"])
     assert planner.unsafe_share(drawn, -world.scene.safe_margin) == 0.0
     planner.close()
+
+
+def test_at_b0_no_confirmation_samples_are_drawn(push_high_world: World,
+                                                 cfg: PlannerConfig) -> None:
+    """Without noise every sample is the same outcome: the screen draws no confirmation
+    samples (they would repeat the Q samples' verdict), and still rejects a push whose
+    samples leave the safe zone."""
+    x0 = push_high_world.get_state()
+    first = np.array([[0.0, 0.5, 0.0, 0.0], [0.0, 0.1, 0.0, 0.0]])
+    samples = _samples_at(push_high_world, [[0.09] * 20, [0.0] * 20])
+    planner = make_planner("tampc", push_high_world, cfg.replace(risk_unsafe_share=0.0), 0.0,
+                           np.random.default_rng(0))
+    s0 = planner.rollouts.steps_simulated
+    assert planner.screen(x0, first, np.array([1.0, 2.0]), samples,
+                          np.ones(2, dtype=bool)) == (1, 0.0)
+    assert planner.rollouts.steps_simulated == s0
+    noisy = make_planner("tampc", push_high_world, cfg.replace(risk_unsafe_share=0.0), 0.075,
+                         np.random.default_rng(0), planner.rollouts)
+    noisy.screen(x0, first, np.array([1.0, 2.0]), samples, np.ones(2, dtype=bool))
+    assert planner.rollouts.steps_simulated > s0  # with noise, candidate 1 is confirmed
+    planner.close()
