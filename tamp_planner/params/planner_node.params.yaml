@@ -106,9 +106,10 @@ tamp_planner:
 
     # Where no candidate meets the chance constraint: the constraint on dropping the object
     #   instead (off the table or fallen), over the candidates' first actions and their versions
-    #   at half and a quarter of the speed (`TAMPC.fallback`), where the paper's rule and False
-    #   take the least risky candidate by the safe zone, which from the margin was a fast push
-    #   that threw the object in 40% of its samples. (default true)
+    #   at half and a quarter of the speed, the fastest first (`TAMPC.fallback`). False: the
+    #   least risky candidate by the safe zone, which from the margin was a fast push that threw
+    #   the object. chosen on push-high tuning seeds 0-199 at high (docs/planner.md): 4 drops
+    #   without, 2 with. (default true)
     # risk_fallback: true
 
     # Parameter uncertainty in the samples (beyond the paper, `tamp_planner.prior`): a prior

@@ -259,8 +259,8 @@ def _scatter(world: World, states: np.ndarray, centre: np.ndarray) -> np.ndarray
     deterministic prediction) over the noisy outcomes that keep it on the table (NaN if
     fewer than half do: a sample that falls off drifts without end and would swamp it).
     About the prediction, not the samples' own mean: the residual is measured from the
-    prediction, and noise also shifts the mean outcome (a pushed object loses contact and
-    slides short), so a covariance about the mean left that shift to b and read it high."""
+    prediction, and noise also shifts the mean outcome (one 0.4 m/s push on push-high ends
+    5 cm further along at b = 0.1), so a covariance about the mean left that shift to b."""
     kept = states[_on_table(world, states)]
     if len(kept) < len(states) / 2:
         return np.full((2, 2), np.nan)

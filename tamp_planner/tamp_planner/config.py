@@ -161,9 +161,10 @@ class PlannerConfig:
     risk_buffer_m: float = 0.0
     #: Where no candidate meets the chance constraint: the constraint on dropping the
     #: object instead (off the table or fallen), over the candidates' first actions and
-    #: their versions at half and a quarter of the speed (`TAMPC.fallback`), where the
-    #: paper's rule and False take the least risky candidate by the safe zone, which from
-    #: the margin was a fast push that threw the object in 40% of its samples.
+    #: their versions at half and a quarter of the speed, the fastest first
+    #: (`TAMPC.fallback`). False: the least risky candidate by the safe zone, which from
+    #: the margin was a fast push that threw the object. chosen on push-high tuning seeds
+    #: 0-199 at high (docs/planner.md): 4 drops without, 2 with.
     risk_fallback: bool = True
     #: Parameter uncertainty in the samples (beyond the paper, `tamp_planner.prior`): a
     #: prior over the cell's model, a YAML file in the style of a reality (friction_scale,
