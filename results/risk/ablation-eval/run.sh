@@ -5,6 +5,7 @@
 #                no fallback)
 #   prior/       the paper's rule with parameter uncertainty in the samples (the centred
 #                prior of results/risk/priors), no constraint
+#   all/         the defaults (constraint, confirmation samples, fallback) with that prior
 # The paper's rule is results/study, the constraint with its confirmation samples
 # results/risk/study, and with the fallback (the defaults) results/risk/fallback/study.
 # Resumable; one episode at a time on both cores. `tamp report results/risk/ablation-eval`.
@@ -22,3 +23,4 @@ run() {  # run NAME SETTINGS...
 }
 run constraint --set risk_confirm_samples=0 --set risk_fallback=false
 run prior --set risk_unsafe_share=1.0 --set param_prior=results/risk/priors/centred.yaml
+run all --set param_prior=results/risk/priors/centred.yaml
