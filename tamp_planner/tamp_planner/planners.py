@@ -215,15 +215,23 @@ class TAMPC(Planner):
             return order[0], float(self.unsafe_share(samples[order[0]]))
         judged: dict[int, float] = {}
         for i in order:
-            share = float(self.unsafe_share(samples[i]))
-            extra = self._confirmations(first[i])
-            if extra > 0 and share <= cfg.risk_unsafe_share:
-                share = self._confirm(state, first[i], share, samples.shape[1], extra)
+            share = self._judged_share(state, first[i], samples[i])
             if share <= cfg.risk_unsafe_share:
                 return i, share
             judged[i] = share
         best = min(judged, key=lambda i: (judged[i], values[i]))
         return best, judged[best]
+
+    def _judged_share(self, state: np.ndarray, action: np.ndarray, drawn: np.ndarray,
+                      buffer: float | None = None) -> float:
+        """The unsafe share (`unsafe_share`'s buffer) of first action (NU,) over its samples
+        `drawn` (Q, nstate) and, where those meet the chance constraint, its confirmation
+        samples: how the screen and the fallback judge each option."""
+        share = float(self.unsafe_share(drawn, buffer))
+        extra = self._confirmations(action)
+        if extra > 0 and share <= self.cfg.risk_unsafe_share:
+            share = self._confirm(state, action, share, len(drawn), extra, buffer)
+        return share
 
     def _confirmations(self, action: np.ndarray) -> int:
         """How many confirmation samples first action (NU,) gets: risk_confirm_samples per
@@ -279,10 +287,7 @@ class TAMPC(Planner):
                         for i in range(len(first))]
         judged = []
         for value, i, scale, action, drawn in sorted(options, key=lambda o: (-o[2], o[0])):
-            share = float(self.unsafe_share(drawn, off_table))
-            extra = self._confirmations(action)
-            if extra > 0 and share <= self.cfg.risk_unsafe_share:
-                share = self._confirm(state, action, share, q, extra, off_table)
+            share = self._judged_share(state, action, drawn, off_table)
             if share <= self.cfg.risk_unsafe_share:
                 return i, action.copy(), drawn, {"drop_share": share, "fallback_scale": scale}
             judged.append((share, value, i, scale, action, drawn))
