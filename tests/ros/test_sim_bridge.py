@@ -312,8 +312,11 @@ def test_clock_runs_four_times_faster(procs: Starter, probe_on, scene_file: Path
     ratio = (sec(c1.clock) - sec(c0.clock)) / (w1 - w0)
     print(f"/clock advanced {ratio:.2f}x wall time over {w1 - w0:.2f} s")
     assert 3.4 < ratio < 4.6
-    _, tool = probe.messages(TOOL_POSE)[-1]
-    assert abs(sec(tool.header.stamp) - sec(c1.clock)) < 1.0  # stamped with sim time
+    # stamped with sim time: against the /clock tick that arrived nearest to it (the last
+    # of each topic can arrive apart, and 0.3 s of wall time is 1.2 s of sim time here)
+    arrived, tool = probe.messages(TOOL_POSE)[-1]
+    _, near = min(probe.messages(CLOCK), key=lambda tick: abs(tick[0] - arrived))
+    assert abs(sec(tool.header.stamp) - sec(near.clock)) < 1.0
 
 
 def _set_parameters(probe: Probe, **values: object) -> list[tuple[bool, str]]:
