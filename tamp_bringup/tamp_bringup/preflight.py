@@ -34,8 +34,10 @@ from tamp_ur5_driver.preflight import RATE_TOLERANCE, Check, failed, passed
 from .processes import DomainLock, exit_words, node_commands, node_env, stop_process
 from .supervisor import Spinner
 
-DISCOVERY_S = 3.0  #: the graph is read this long after the probe starts: discovery on one
-#: machine takes 0.1-0.3 s, now and then 2-3 s (measured here); a publisher seen ends it
+DISCOVERY_S = 5.0  #: the graph is read this long after the probe starts: discovery on one
+#: machine takes 0.1-0.3 s, now and then 2-3 s (measured here), and over 3 s once under load
+#: (a CI run): Fast DDS announces a participant 5 times at 0.1 s, then every 3 s, so a lost
+#: first round costs a period; a publisher seen ends it
 SETTLE_S = 0.3  #: after the first foreign publisher, how long the others may take to show
 START_TIMEOUT_S = 30.0  #: the sim bridge's first message of every stream, at most (s)
 WARMUP_S = 0.5  #: the bridge's first half second of streaming is not measured (s)

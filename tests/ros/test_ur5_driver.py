@@ -573,9 +573,14 @@ def test_natnet_frames_come_out_as_poses_in_the_table_frame(procs, probe_on, fil
         stamp = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
         errors.append(np.min(np.abs(captures - stamp)))
         ages.append(arrival + wall_minus_mono - stamp)
-    print(f"{rate:.0f} poses/s; stamp - capture time: max {1000 * max(errors):.2f} ms; "
-          f"arrival - stamp: median {1000 * np.median(ages):.1f} ms (Motive latency 20 ms)")
-    assert 100 < rate < 140
+    # every frame Motive sent between the first and the last pose heard came out as a pose
+    # (the rate follows Motive's, which falls below 120 Hz on a loaded machine)
+    stamps = sorted({m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for _, m in heard})
+    sent = np.count_nonzero((captures >= stamps[0] - 1e-4) & (captures <= stamps[-1] + 1e-4))
+    print(f"{rate:.0f} poses/s, {len(stamps)} of the {sent} frames sent meanwhile; stamp - "
+          f"capture time: max {1000 * max(errors):.2f} ms; arrival - stamp: median "
+          f"{1000 * np.median(ages):.1f} ms (Motive latency 20 ms)")
+    assert len(stamps) == len(heard) and len(stamps) >= max(0.95 * sent, 20)
     assert max(errors) < 0.003 and np.median(ages) > 0.018
     # Motive goes silent for a second: reported, then streaming again
     t_off = time.monotonic()
