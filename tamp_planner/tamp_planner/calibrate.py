@@ -47,7 +47,8 @@ class CalibrationError(ValueError):
 
 @dataclass
 class Run:
-    """What one recording holds: time series by topic (log time s, values)."""
+    """What one recording holds: time series by topic (the cell's time s, values; while
+    `read_run` reads, a pose or finger reading carries its header stamp third)."""
 
     path: Path
     poses: dict[str, list[tuple[float, np.ndarray]]] = field(default_factory=dict)
@@ -73,7 +74,12 @@ class Action:
 def read_run(path: Path, bodies: list[str]) -> Run:
     """The poses of `bodies` and of the tool, the fingers, the commands, the decisions and
     the end of a recording (an MCAP file: `_scene_of` checks), up to where it ends; its
-    times on the cell's clock (`_cell_clock`)."""
+    times on the cell's clock (`_cell_clock`). A pose or finger reading is placed at its
+    header stamp (its capture time, on the cell's clock) where it has one: the log time is
+    when the recorder received it, a few ms later and jittered, and a tool path
+    differentiated on log times moves in bursts (0.3-0.47 m/s peaks within 0.15-0.2 m/s
+    commands, in the bringup recordings of results/calibration), which the model's
+    rollouts replay."""
     run = Run(path)
     topics = {f"/optitrack/{b}/pose": b for b in bodies} | {"/ur5/tool_pose": "tool"}
     clock: list[tuple[float, float]] = []
@@ -84,7 +90,9 @@ def read_run(path: Path, bodies: list[str]) -> Run:
             _add(run, topic, log_time * 1e-9, msg, topics)
     since, to_cell = _cell_clock(clock)
     for series in (run.fingers, run.commands, *run.poses.values()):
-        series[:] = sorted(((to_cell(t), v) for t, v in series if t >= since),
+        # (log time, value[, stamp]) -> (the cell's time, value)
+        series[:] = sorted(((item[2] if len(item) > 2 and item[2] > 0.0 else to_cell(item[0]),
+                             item[1]) for item in series if item[0] >= since),
                            key=lambda item: item[0])
     run.plans = sorted(to_cell(t) for t in run.plans if t >= since)
     run.end = None if run.end is None or run.end < since else to_cell(run.end)
@@ -119,13 +127,21 @@ def _cell_clock(clock: list[tuple[float, float]]) -> tuple[float, Callable[[floa
     return since, to_cell
 
 
+def _stamp(msg) -> float:
+    """A message's header stamp (s); 0 where it has none or it is unset."""
+    header = getattr(msg, "header", None)
+    return 0.0 if header is None else header.stamp.sec + header.stamp.nanosec * 1e-9
+
+
 def _add(run: Run, topic: str, t: float, msg, topics: dict[str, str]) -> None:
+    """Store msg (log time t, s) in run: a pose or finger reading as (t, value, stamp)."""
     if topic in topics:
         p, q = msg.pose.position, msg.pose.orientation
         run.poses.setdefault(topics[topic], []).append(
-            (t, np.array([p.x, p.y, float(quat_yaw(np.array([q.w, q.x, q.y, q.z])))])))
+            (t, np.array([p.x, p.y, float(quat_yaw(np.array([q.w, q.x, q.y, q.z])))]),
+             _stamp(msg)))
     elif topic == "/ur5/joint_states" and "fingers" in msg.name:
-        run.fingers.append((t, float(msg.position[list(msg.name).index("fingers")])))
+        run.fingers.append((t, float(msg.position[list(msg.name).index("fingers")]), _stamp(msg)))
     elif topic == "/tamp/cmd_vel":
         v = msg.twist
         run.commands.append((t, np.array([v.linear.x, v.linear.y, v.angular.z])))

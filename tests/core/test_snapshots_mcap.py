@@ -62,17 +62,19 @@ class Log:
         self.schemas = {k: self.writer.register_msgdef(v, mcap_profile.message_definition(v))
                         for k, v in TYPES.items()}
 
-    def state(self, t: int, state: np.ndarray, offset: float = 0.0) -> None:
-        """The poses of a state as the bridge publishes them (objects, tool, fingers)."""
-        w = self.world
+    def state(self, t: int, state: np.ndarray, offset: float = 0.0,
+              stamp: int | None = None) -> None:
+        """The poses of a state as the bridge publishes them (objects, tool, fingers), logged
+        at t and stamped at `stamp` (default t; ns)."""
+        w, at = self.world, t if stamp is None else stamp
         for name, (x, y, yaw), z in zip(w.object_names, w.object_poses(state),
                                         w.object_positions(state)[:, 2], strict=True):
             self.writer.write_message(f"/optitrack/{name}/pose", self.schemas["pose"],
-                                      _pose(t, x + offset, y, yaw, z), log_time=t)
+                                      _pose(at, x + offset, y, yaw, z), log_time=t)
         gx, gy, gyaw, finger = w.gripper_pose(state)
         self.writer.write_message("/ur5/tool_pose", self.schemas["pose"],
-                                  _pose(t, gx + offset, gy, gyaw, 0.025), log_time=t)
-        joints = {"header": _header(t), "name": ["planar_x", "planar_y", "planar_yaw", "fingers"],
+                                  _pose(at, gx + offset, gy, gyaw, 0.025), log_time=t)
+        joints = {"header": _header(at), "name": ["planar_x", "planar_y", "planar_yaw", "fingers"],
                   "position": [gx, gy, gyaw, finger], "velocity": [0.0] * 4, "effort": []}
         self.writer.write_message("/ur5/joint_states", self.schemas["joints"], joints, log_time=t)
 
