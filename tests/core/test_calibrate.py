@@ -111,20 +111,26 @@ def _calibrate(runs: list[Path], out: Path, capsys) -> dict:
     return json.loads(capsys.readouterr().out.strip().splitlines()[-1])
 
 
+def _same_b(tmp_path: Path, capsys, rel: float, **recorded) -> None:
+    """Tuning seed 0 at a true b of 0.1, recorded plainly and as `recorded` says
+    (`_record`'s keywords): the same actions and, within rel, the same b."""
+    plain, other = tmp_path / "plain.mcap", tmp_path / "other.mcap"
+    _record(plain, 0, 0.1)
+    _record(other, 0, 0.1, **recorded)
+    a = _calibrate([plain], tmp_path / "plain.json", capsys)
+    b = _calibrate([other], tmp_path / "other.json", capsys)
+    assert a["n_actions"] == b["n_actions"] >= 3
+    assert b["b"] == pytest.approx(a["b"], rel=rel)
+
+
 def test_a_recording_three_times_faster_than_real_time_calibrates_the_same(
         tmp_path: Path, capsys) -> None:
     """The same episode recorded at real time and by a bridge at real_time_factor 3 (its
     actions a third as long in log time, /clock in sim time): the same actions, the same
-    b, as the physics happened in sim time."""
-    real, fast = tmp_path / "real.mcap", tmp_path / "fast.mcap"
-    _record(real, 0, 0.1)
-    _record(fast, 0, 0.1, rate=3.0)
-    a = _calibrate([real], tmp_path / "real.json", capsys)
-    b = _calibrate([fast], tmp_path / "fast.json", capsys)
-    assert a["n_actions"] == b["n_actions"] >= 3
-    # the decisions' times pass through /clock's interpolation, the poses' stamps do not:
-    # ns apart, which MuJoCo's contacts carry to 0.3% of b here (0.1218 against 0.1214)
-    assert b["b"] == pytest.approx(a["b"], rel=1e-2)
+    b, as the physics happened in sim time. The decisions' times pass through /clock's
+    interpolation, the poses' stamps do not: ns apart, which MuJoCo's contacts carry to
+    0.3% of b here (0.1218 against 0.1214)."""
+    _same_b(tmp_path, capsys, 1e-2, rate=3.0)
 
 
 def test_poses_are_read_at_their_stamps_not_at_their_arrival(tmp_path: Path, capsys) -> None:
@@ -132,13 +138,7 @@ def test_poses_are_read_at_their_stamps_not_at_their_arrival(tmp_path: Path, cap
     (the recorder's receive jitter measured in the bringup recordings of
     results/calibration), stamped at capture: the same b. Read at their arrival, the tool's
     path would move in bursts, which the model's rollouts would replay."""
-    clean, late = tmp_path / "clean.mcap", tmp_path / "late.mcap"
-    _record(clean, 0, 0.1)
-    _record(late, 0, 0.1, jitter_s=0.006)
-    a = _calibrate([clean], tmp_path / "clean.json", capsys)
-    b = _calibrate([late], tmp_path / "late.json", capsys)
-    assert a["n_actions"] == b["n_actions"] >= 3
-    assert b["b"] == pytest.approx(a["b"], rel=1e-3)
+    _same_b(tmp_path, capsys, 1e-3, jitter_s=0.006)
 
 
 @pytest.mark.parametrize("true_b", [pytest.param(0.05, marks=pytest.mark.slow), 0.1])
