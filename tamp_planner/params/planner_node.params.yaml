@@ -112,6 +112,13 @@ tamp_planner:
     #   without, 2 with. (default true)
     # risk_fallback: true
 
+    # Where the target is in the margin: this many more candidates that push it back into the
+    #   safe zone first (at 45 degrees to the centre line of its table rectangle, then to the
+    #   goal: `Task.recovery_path`), of n_min to n_max actions like the others. The straight
+    #   pushes to the goal barely point inward from there. 0: none (the paper's candidates
+    #   only). Not tuned yet: 0. (default 0)
+    # risk_recovery: 0
+
     # Parameter uncertainty in the samples (beyond the paper, `tamp_planner.prior`): a prior
     #   over the cell's model, a YAML file in the style of a reality (friction_scale,
     #   mass_scale, table_friction_scale, size_error_m, com_offset_m), from which the planner

@@ -132,6 +132,35 @@ def push_route(world: World, state: np.ndarray) -> np.ndarray:
     return np.stack([nodes[i] for i in _shortest_chain(world, nodes)])
 
 
+def recovery_route(world: World, state: np.ndarray) -> np.ndarray | None:
+    """Points (3, 2) that push the target back into the safe zone before the goal (m,
+    table frame), where its centre is in the margin: from where it is, at 45 degrees to
+    the centre line of its table rectangle (the long axis) towards the goal, to that line,
+    then to the goal. None where the target is in the safe zone, the goal is no further
+    along that line than the recovery point, or the point or the goal is out of sight."""
+    scene = world.scene
+    obj = world.object_poses(state)[world.target_index][:2]
+    if float(scene.table.distance_outside(obj, scene.safe_margin)) <= 0.0:
+        return None
+    goal = np.array(scene.goal.center, dtype=float)
+    rect = min(scene.table.rects, key=lambda r: float(np.hypot(*np.maximum(
+        np.abs(obj - np.array(r.center)) - np.array(r.size) / 2.0, 0.0))))  # the one it is on
+    center, half = np.array(rect.center, dtype=float), np.array(rect.size) / 2.0
+    a = int(np.argmax(half))  # the long axis
+    s = 1 - a
+    toward = 1.0 if goal[a] >= obj[a] else -1.0
+    point = obj.copy()
+    point[s] = center[s]
+    point[a] = obj[a] + toward * abs(obj[s] - center[s])
+    if toward * (goal[a] - point[a]) <= 0.0:
+        return None
+    if float(scene.table.distance_outside(point, scene.safe_margin)) > 0.0:
+        return None
+    if not (_in_sight(world, obj, point) and _in_sight(world, point, goal)):
+        return None
+    return np.stack([obj, point, goal])
+
+
 def _push_leg(world: World, grip: np.ndarray, start: np.ndarray, yaw: float,
               end: np.ndarray) -> np.ndarray:
     """Waypoints (k, 2) of one leg: the gripper, from `grip`, pushes the target (centre

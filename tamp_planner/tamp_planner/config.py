@@ -166,6 +166,12 @@ class PlannerConfig:
     #: the margin was a fast push that threw the object. chosen on push-high tuning seeds
     #: 0-199 at high (docs/planner.md): 4 drops without, 2 with.
     risk_fallback: bool = True
+    #: Where the target is in the margin: this many more candidates that push it back
+    #: into the safe zone first (at 45 degrees to the centre line of its table rectangle,
+    #: then to the goal: `Task.recovery_path`), of n_min to n_max actions like the others.
+    #: The straight pushes to the goal barely point inward from there. 0: none (the
+    #: paper's candidates only). Not tuned yet: 0.
+    risk_recovery: int = 0
     #: Parameter uncertainty in the samples (beyond the paper, `tamp_planner.prior`): a
     #: prior over the cell's model, a YAML file in the style of a reality (friction_scale,
     #: mass_scale, table_friction_scale, size_error_m, com_offset_m), from which the planner
@@ -250,6 +256,7 @@ class PlannerConfig:
             "risk_confirm_samples": self.risk_confirm_samples >= 0,
             "risk_buffer_m": self.risk_buffer_m >= 0,
             "param_variants": self.param_variants >= 1,
+            "risk_recovery": self.risk_recovery >= 0,
             "i_max": self.i_max >= 0,
             "update": self.update in ("greedy", "mppi"),
             "mppi_lambda": self.mppi_lambda > 0,

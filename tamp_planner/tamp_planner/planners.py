@@ -120,7 +120,17 @@ class TAMPC(Planner):
                                      cfg.n_candidates - 1 if warm else cfg.n_candidates,
                                      cfg.dt, self.task.path(self.world, state)
                                      ) if cfg.n_candidates > int(warm) else []
-        return ([self._warm] if warm else []) + fresh
+        return ([self._warm] if warm else []) + fresh + self._recovery(state)
+
+    def _recovery(self, state: np.ndarray) -> list[np.ndarray]:
+        """`risk_recovery` candidates back into the safe zone, where the target is in the
+        margin (`Task.recovery_path`); else none."""
+        cfg = self.cfg
+        path = self.task.recovery_path(self.world, state) if cfg.risk_recovery else None
+        if path is None:
+            return []
+        return get_action_sequences(self.world, state, cfg.n_min, cfg.n_max,
+                                    cfg.risk_recovery, cfg.dt, path)
 
     def evaluate_first_actions(self, state: np.ndarray, first: np.ndarray,
                                rest: np.ndarray | None = None

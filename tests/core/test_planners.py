@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from tamp_planner.actions import recovery_route
 from tamp_planner.config import PlannerConfig
 from tamp_planner.episode import Executor, run_episode
 from tamp_planner.planners import make_planner
@@ -190,19 +191,25 @@ def test_confirmation_samples_a_fast_push_again_and_rejects_it_when_it_leaves_th
     planner.close()
 
 
+def _in_margin(x: float, y_from_start: float = 0.0) -> tuple[World, np.ndarray]:
+    """push-high seed 0's world and a state with its object at x (m; the safe zone ends at
+    0.075, the strip at 0.125), y_from_start further along, the gripper behind it."""
+    scene = make_scene("push-high", 0)
+    world = World(scene, config_of(scene).physics)
+    x0 = world.get_state()
+    y = float(world.object_positions(x0)[0, 1]) + y_from_start
+    return world, world.with_poses(x0, objects=np.array([[x, y, 0.0]]),
+                                   gripper=[x, y - 0.13, 0.0, 0.05])
+
+
 def test_from_the_margin_the_fallback_keeps_the_object_on_the_table_by_pushing_slower(
         ) -> None:
     """No candidate can keep the object in the safe zone (it starts in the margin, 1.5 cm
     in): the fallback judges drops instead. The cheapest push, 0.7 m/s along the strip,
     looks safe on its Q samples but its confirmation samples throw the object off (about 4%
     of its outcomes at this speed): a slower version of it is chosen."""
-    scene = make_scene("push-high", 0)
-    cfg = config_of(scene)
-    world = World(scene, cfg.physics)
-    x0 = world.get_state()
-    y = float(world.object_positions(x0)[0, 1])
-    x0 = world.with_poses(x0, objects=np.array([[0.09, y, 0.0]]),
-                          gripper=[0.09, y - 0.13, 0.0, 0.05])
+    world, x0 = _in_margin(0.09)
+    cfg = config_of(world.scene)
     first = np.array([[0.03, 0.7, 0.0, 0.0]])
     planner = make_planner("tampc", world, cfg, 0.075, np.random.default_rng(0))
     _, samples = planner._sample_first(x0, first, cfg.q_samples)
@@ -212,6 +219,39 @@ def test_from_the_margin_the_fallback_keeps_the_object_on_the_table_by_pushing_s
     assert np.allclose(action, first[0] * info["fallback_scale"])
     assert planner.unsafe_share(drawn, -world.scene.safe_margin) == 0.0
     planner.close()
+
+
+def test_the_recovery_route_goes_back_to_the_centre_line_only_from_the_margin() -> None:
+    """From the margin: at 45 degrees to the strip's centre line, towards the goal, then to
+    the goal. None from the safe zone, or where the goal is nearer than that point."""
+    world, x0 = _in_margin(0.1)
+    route = recovery_route(world, x0)
+    obj = world.object_positions(x0)[0, :2]
+    assert route is not None and np.allclose(route[0], obj)
+    assert np.allclose(route[1], [0.0, obj[1] + 0.1]) and np.allclose(route[2], [0.0, 0.15])
+    assert recovery_route(*_in_margin(0.05)) is None  # inside the safe zone
+    assert recovery_route(*_in_margin(-0.1, 0.3)) is None  # the goal is 0.05 m further on
+
+
+def test_risk_recovery_adds_candidates_only_in_the_margin() -> None:
+    """risk_recovery = 2: two more candidates where the object is in the margin, of n_min
+    and n_max actions, whose paths first push it inward (the gripper goes round to its
+    outer side); none from the safe zone; none with the setting at 0."""
+    world, x0 = _in_margin(0.1)
+    cfg = config_of(world.scene)
+    plain = make_planner("tampc", world, cfg, 0.075, np.random.default_rng(0))
+    recovering = make_planner("tampc", world, cfg.replace(risk_recovery=2), 0.075,
+                              np.random.default_rng(0), plain.rollouts)
+    base = plain._candidates(x0)
+    more = recovering._candidates(x0)
+    assert len(base) == cfg.n_candidates and len(more) == cfg.n_candidates + 2
+    assert all(np.array_equal(a, b) for a, b in zip(base, more, strict=False))
+    assert [len(c) for c in more[-2:]] == [cfg.n_min, cfg.n_max]
+    path, facing = recovering.task.recovery_path(world, x0)
+    assert path[:, 0].max() > 0.1 and facing[0] < 0  # round the outer side, then inward
+    _, inside = _in_margin(0.05)
+    assert len(recovering._candidates(inside)) == cfg.n_candidates
+    plain.close()
 
 
 def test_at_b0_no_confirmation_samples_are_drawn(push_high_world: World,

@@ -51,6 +51,13 @@ class Task:
         planar unit direction (2,) the gripper should face along it."""
         raise NotImplementedError
 
+    def recovery_path(self, world: World, state: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray] | None:
+        """A path (as `path`) that first brings the target back from the margin into the
+        safe zone (`PlannerConfig.risk_recovery`); None where the family has none, or the
+        target needs none."""
+        return None
+
     def goal_distance(self, world: World, state: np.ndarray) -> float:
         """How far (m) the target is from done (0 when done)."""
         raise NotImplementedError

@@ -6,7 +6,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..actions import push_path, push_route, unit
+from ..actions import push_path, push_route, recovery_route, unit
 from ..config import CostWeights
 from .base import Task
 
@@ -32,6 +32,13 @@ class PushTask(Task):
 
     def path(self, world: World, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         route = push_route(world, state)  # once: on a union of rectangles it is a small search
+        return push_path(world, state, route), unit(route[1] - route[0])
+
+    def recovery_path(self, world: World, state: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray] | None:
+        route = recovery_route(world, state)
+        if route is None:
+            return None
         return push_path(world, state, route), unit(route[1] - route[0])
 
     def goal_distance(self, world: World, state: np.ndarray) -> float:
