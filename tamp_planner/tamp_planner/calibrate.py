@@ -90,10 +90,7 @@ def read_run(path: Path, bodies: list[str]) -> Run:
             _add(run, topic, log_time * 1e-9, msg, topics)
     since, to_cell = _cell_clock(clock)
     for series in (run.fingers, run.commands, *run.poses.values()):
-        # (log time, value[, stamp]) -> (the cell's time, value)
-        series[:] = sorted(((item[2] if len(item) > 2 and item[2] > 0.0 else to_cell(item[0]),
-                             item[1]) for item in series if item[0] >= since),
-                           key=lambda item: item[0])
+        series[:] = _on_cell_clock([item for item in series if item[0] >= since], to_cell)
     run.plans = sorted(to_cell(t) for t in run.plans if t >= since)
     run.end = None if run.end is None or run.end < since else to_cell(run.end)
     return run
@@ -125,6 +122,23 @@ def _cell_clock(clock: list[tuple[float, float]]) -> tuple[float, Callable[[floa
         return float(np.interp(t, log, sim))
 
     return since, to_cell
+
+
+STAMP_CLOCK_S = 0.5  #: stamps further than this from the log times (median): another clock (s)
+
+
+def _on_cell_clock(series: list[tuple], to_cell: Callable[[float], float]
+                   ) -> list[tuple[float, object]]:
+    """(log time, value[, stamp]) readings -> (the cell's time, value), in time order: at
+    the stamps where every reading has one on the cell's clock (within STAMP_CLOCK_S of its
+    log time, median), else at the log times."""
+    cell = [to_cell(item[0]) for item in series]
+    stamps = [item[2] if len(item) > 2 else 0.0 for item in series]
+    if series and min(stamps) > 0.0 and abs(float(np.median(
+            np.subtract(stamps, cell)))) <= STAMP_CLOCK_S:
+        cell = stamps
+    return sorted(((t, item[1]) for t, item in zip(cell, series, strict=True)),
+                  key=lambda item: item[0])
 
 
 def _stamp(msg) -> float:

@@ -61,11 +61,12 @@ def _episode(seed: int, true_b: float) -> tuple:
 
 
 def _record(path: Path, seed: int, true_b: float, rate: float = 1.0,
-            compress: bool = False, jitter_s: float = 0.0) -> None:
+            compress: bool = False, jitter_s: float = 0.0, stamp_offset_s: float = 0.0) -> None:
     """The recording of `_episode(seed, true_b)`. rate: the sim bridge ran this many times
     faster than real time, so the log times are wall time and the stamps and /clock (every
     40 ms of sim time) are sim time. jitter_s: each pose arrived up to this much later than
-    its capture (uniform; its log time, not its stamp)."""
+    its capture (uniform; its log time, not its stamp). stamp_offset_s: the poses' stamps
+    are on a clock this far ahead (a driver stamping with its own clock)."""
     late = np.random.default_rng(7)
     scene, result, steps, decisions = _episode(seed, true_b)
     world = World(scene)
@@ -82,7 +83,8 @@ def _record(path: Path, seed: int, true_b: float, rate: float = 1.0,
         log.state(ns(-0.08 + 0.04 * k), start, stamp=sim(-0.08 + 0.04 * k))
     starts = [0.0] + [t for t, _ in decisions[:-1]]  # sim time each decision was made
     for state in steps:
-        log.state(ns(state[0] + jitter_s * late.random()), state, stamp=sim(state[0]))
+        log.state(ns(state[0] + jitter_s * late.random()), state,
+                  stamp=sim(state[0] + stamp_offset_s))
         if rate != 1.0 and round(state[0] / 0.005) % 8 == 0:
             log.writer.write_message("/clock", clock, {"clock": _header(sim(state[0]))[
                 "stamp"]}, log_time=ns(state[0]))
@@ -139,6 +141,12 @@ def test_poses_are_read_at_their_stamps_not_at_their_arrival(tmp_path: Path, cap
     results/calibration), stamped at capture: the same b. Read at their arrival, the tool's
     path would move in bursts, which the model's rollouts would replay."""
     _same_b(tmp_path, capsys, 1e-3, jitter_s=0.006)
+
+
+def test_poses_stamped_on_another_clock_are_read_at_their_log_times(tmp_path: Path,
+                                                                   capsys) -> None:
+    """Stamps 100 s off the log times (a clock of its own): left aside, the same b."""
+    _same_b(tmp_path, capsys, 1e-3, stamp_offset_s=100.0)
 
 
 @pytest.mark.parametrize("true_b", [pytest.param(0.05, marks=pytest.mark.slow), 0.1])
