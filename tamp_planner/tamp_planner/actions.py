@@ -143,8 +143,7 @@ def recovery_route(world: World, state: np.ndarray) -> np.ndarray | None:
     if float(scene.table.distance_outside(obj, scene.safe_margin)) <= 0.0:
         return None
     goal = np.array(scene.goal.center, dtype=float)
-    rect = min(scene.table.rects, key=lambda r: float(np.hypot(*np.maximum(
-        np.abs(obj - np.array(r.center)) - np.array(r.size) / 2.0, 0.0))))  # the one it is on
+    rect = min(scene.table.rects, key=lambda r: float(r.distance_outside(obj)))  # it is on
     center, half = np.array(rect.center, dtype=float), np.array(rect.size) / 2.0
     a = int(np.argmax(half))  # the long axis
     s = 1 - a

@@ -61,6 +61,14 @@ class Rect:
     center: tuple[float, float]
     size: tuple[float, float]
 
+    def distance_outside(self, xy: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        """Planar distance (m) from points xy (..., 2) to the rectangle shrunk by `margin`;
+        0 inside. Returns (...,)."""
+        half = np.array(self.size) / 2.0 - margin
+        out = np.maximum(np.abs(np.asarray(xy, dtype=float) - np.array(self.center)) - half,
+                         0.0)
+        return np.hypot(out[..., 0], out[..., 1])
+
 
 @dataclass(frozen=True)
 class Table:
@@ -77,9 +85,7 @@ class Table:
         xy = np.asarray(xy, dtype=float)
         best = np.full(xy.shape[:-1], np.inf)
         for r in self.rects:
-            half = np.array(r.size) / 2.0 - margin
-            out = np.maximum(np.abs(xy - np.array(r.center)) - half, 0.0)
-            best = np.minimum(best, np.hypot(out[..., 0], out[..., 1]))
+            best = np.minimum(best, r.distance_outside(xy, margin))
         return best
 
     def bounds(self) -> tuple[float, float, float, float]:

@@ -568,14 +568,15 @@ def test_natnet_frames_come_out_as_poses_in_the_table_frame(procs, probe_on, fil
     assert math.isclose(pose_msg_to_planar(msg)[2], obj.pose[2], abs_tol=1e-5)
     captures = np.array([c for _, c in motive.frames])
     wall_minus_mono = time.time() - time.monotonic()
-    errors, ages = [], []
+    errors, ages, stamped = [], [], []
     for arrival, m in heard:
         stamp = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
         errors.append(np.min(np.abs(captures - stamp)))
         ages.append(arrival + wall_minus_mono - stamp)
+        stamped.append(stamp)
     # every frame Motive sent between the first and the last pose heard came out as a pose
     # (the rate follows Motive's, which falls below 120 Hz on a loaded machine)
-    stamps = sorted({m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for _, m in heard})
+    stamps = sorted(set(stamped))
     sent = np.count_nonzero((captures >= stamps[0] - 1e-4) & (captures <= stamps[-1] + 1e-4))
     print(f"{rate:.0f} poses/s, {len(stamps)} of the {sent} frames sent meanwhile; stamp - "
           f"capture time: max {1000 * max(errors):.2f} ms; arrival - stamp: median "
