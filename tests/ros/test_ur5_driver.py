@@ -577,7 +577,8 @@ def test_natnet_frames_come_out_as_poses_in_the_table_frame(procs, probe_on, fil
     # every frame Motive sent between the first and the last pose heard came out as a pose
     # (the rate follows Motive's, which falls below 120 Hz on a loaded machine)
     stamps = sorted(set(stamped))
-    sent = np.count_nonzero((captures >= stamps[0] - 1e-4) & (captures <= stamps[-1] + 1e-4))
+    # (a stamp is within 0.3 ms of its capture time here; frames are 8.3 ms apart)
+    sent = np.count_nonzero((captures >= stamps[0] - 1e-3) & (captures <= stamps[-1] + 1e-3))
     print(f"{rate:.0f} poses/s, {len(stamps)} of the {sent} frames sent meanwhile; stamp - "
           f"capture time: max {1000 * max(errors):.2f} ms; arrival - stamp: median "
           f"{1000 * np.median(ages):.1f} ms (Motive latency 20 ms)")
