@@ -77,9 +77,9 @@ def read_run(path: Path, bodies: list[str]) -> Run:
     times on the cell's clock (`_cell_clock`). A pose or finger reading is placed at its
     header stamp (its capture time, on the cell's clock) where it has one: the log time is
     when the recorder received it, a few ms later and jittered, and a tool path
-    differentiated on log times moves in bursts (0.3-0.47 m/s peaks within 0.15-0.2 m/s
-    commands, in the bringup recordings of results/calibration), which the model's
-    rollouts replay."""
+    differentiated on log times moves in bursts (its fastest speed a median 1.9x the
+    fastest command in the bringup recordings of results/calibration, 1.5x on stamps:
+    `results/calibration/pose_clock.py`), which the model's rollouts replay."""
     run = Run(path)
     topics = {f"/optitrack/{b}/pose": b for b in bodies} | {"/ur5/tool_pose": "tool"}
     clock: list[tuple[float, float]] = []

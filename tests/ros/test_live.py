@@ -167,7 +167,8 @@ def test_a_client_that_stops_reading_does_not_slow_the_run(live_run: dict) -> No
     # from its first decision on: before it, the robot at rest while the stack starts
     # beside both clients, one fresh-clone run showed a 349 ms hole in the zero commands
     # 0.14 s after the first, not explained either (noted on issue 25's stop; the same
-    # first decision in-process holds no thread up longer than 27 ms)
+    # first decision in-process holds no thread up longer than 27 ms:
+    # results/load/first_decision_ticker.py)
     messages = list(Recording(mcap).messages([interface.CMD_VEL, interface.PLAN]))
     first_plan = min(t for topic, t, _ in messages if topic == interface.PLAN)
     stamps = [(t, m.header.stamp.sec * 1e3 + m.header.stamp.nanosec / 1e6)
