@@ -252,10 +252,14 @@ class SimBridge(Node):
             self._publish_objects(snap, stamp)
 
     def _stamp(self, sim_t: float):
-        """Stamp of a capture at sim time sim_t (s): wall time, or sim time off real time."""
+        """Stamp of a capture at sim time sim_t (s): sim time off real time; in real time,
+        the wall time at which that step was due (`Pacer.due_ago_s`), not the publish: the
+        physics catches up in bursts of steps, and a recording read on publish times
+        replays a smooth motion as bursts (docs/calibration.md)."""
         if self.params.sim_time:
             return Time(nanoseconds=round(sim_t * 1e9)).to_msg()
-        return self._wall.now().to_msg()
+        ago_ns = round(self.pacer.due_ago_s(sim_t) * 1e9)
+        return Time(nanoseconds=self._wall.now().nanoseconds - ago_ns).to_msg()
 
     def _publish_robot(self, snap: Snapshot, stamp) -> None:
         x, y, yaw, _ = snap.gripper

@@ -151,6 +151,10 @@ class Pacer:
             lag = self.h
         return max(0, int(math.floor(lag / self.h + 1e-9)))
 
+    def due_ago_s(self, sim_t: float) -> float:
+        """Wall seconds since sim time sim_t (s) was due (0 if not yet: never in the future)."""
+        return max(0.0, (self.target() - sim_t) / self.rtf)
+
     def wait_s(self, sim_t: float) -> float:
         """Wall seconds until the step after sim_t is due (0 if already due)."""
         return max(0.0, (sim_t + self.h - self.target()) / self.rtf)

@@ -114,6 +114,18 @@ def test_pacer_has_no_drift_and_drops_time_when_far_behind() -> None:
     assert pacer.steps_due(sim_t) == 1 and pacer.dropped_s > 3.9
 
 
+def test_pacer_dates_a_late_step_to_when_it_was_due() -> None:
+    now = [10.0]
+    pacer = Pacer(2.0, 0.005, clock=lambda: now[0])
+    pacer.start(0.0)
+    now[0] += 0.05  # 0.1 s of sim time due; a burst of 20 steps catches up
+    assert pacer.steps_due(0.0) == 20
+    ago = [pacer.due_ago_s(0.005 * (k + 1)) for k in range(20)]
+    assert ago[0] == pytest.approx(0.0475) and ago[-1] == pytest.approx(0.0)
+    assert all(a > b for a, b in zip(ago[:-1], ago[1:], strict=True))  # each step dated
+    assert pacer.due_ago_s(1.0) == 0.0  # a step not yet due is not dated in the future
+
+
 def test_ticker_and_delay_line() -> None:
     ticker, fired = Ticker(1 / 120), 0
     for k in range(2000):  # 10 s of 5 ms steps
