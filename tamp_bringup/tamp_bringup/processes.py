@@ -14,6 +14,7 @@ import tempfile
 from pathlib import Path
 
 from tamp_planner.ros.params_example import scheme_of
+from tamp_planner.ros.runner import use_stack_middleware
 
 from .record import NODE_NAME as RECORDER_NODE
 
@@ -45,8 +46,10 @@ class DomainLock:
 
 
 def node_env(domain: int) -> dict[str, str]:
-    """Environment of every child: our domain, localhost discovery, message definitions."""
+    """Environment of every child: our domain, localhost discovery, message definitions,
+    Fast DDS's publication mode (`runner.use_stack_middleware`, unless one is set)."""
     env = dict(os.environ)
+    use_stack_middleware(env)
     env["ROS_DOMAIN_ID"] = str(domain)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env.setdefault("AMENT_PREFIX_PATH", sys.prefix)

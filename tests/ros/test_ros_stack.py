@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
 import signal
 import subprocess
 import sys
@@ -157,11 +158,18 @@ def test_planner_killed_mid_action_the_bridge_stops_the_gripper(tmp_path: Path, 
     _wait(lambda: any(speed(m) > 0.01 for _, m in probe.messages(interface.JOINT_STATES)),
           "the planner's first action", timeout_s=60)
     planner.kill()
-    t_kill = time.monotonic()
+    t_kill, wall_kill = time.monotonic(), time.time()
     _wait(lambda: any(speed(m) < 1e-3 for _, m in probe.messages(interface.JOINT_STATES, t_kill)),
           "the gripper to stop", timeout_s=5)
-    t_stop = next(t for t, m in probe.messages(interface.JOINT_STATES, t_kill) if speed(m) < 1e-3)
-    print(f"planner SIGKILL -> gripper stopped in {1000 * (t_stop - t_kill):.0f} ms")
+    t_stop, stopped = next((t, m) for t, m in probe.messages(interface.JOINT_STATES, t_kill)
+                           if speed(m) < 1e-3)
+    stamp = stopped.header.stamp.sec + 1e-9 * stopped.header.stamp.nanosec
+    # heard: the stop's arrival here; stamped: the physics step it shows (the bridge stamps
+    # each state at its step's due time). A stall in the bridge's publish (Fast DDS waiting
+    # on the dead planner's shared-memory port, GIL held) delays both; the transport alone,
+    # only the first
+    print(f"planner SIGKILL -> gripper stopped: heard in {1000 * (t_stop - t_kill):.0f} ms, "
+          f"stamped {1000 * (stamp - wall_kill):.0f} ms after the kill")
     record_property("planner_kill_stop_s", round(t_stop - t_kill, 4))
     assert t_stop - t_kill < 0.2
 
@@ -393,6 +401,20 @@ def test_the_planner_nodes_parameter_defaults_are_the_tasks_config(task: str) ->
     with pytest.raises(ParamError, match="physics.noise_reach") as err:
         planner_config(task_of(task).config, bad.settings)
     assert err.value.name == "physics.noise_reach"
+
+
+def test_nodes_publish_asynchronously_unless_told_otherwise() -> None:
+    from tamp_bringup.processes import node_env
+    from tamp_planner.ros.runner import PUBLICATION_MODE, use_stack_middleware
+
+    name, mode = PUBLICATION_MODE
+    env: dict[str, str] = {}
+    use_stack_middleware(env)
+    assert env == {name: mode} == {name: "ASYNCHRONOUS"}
+    own = {name: "SYNCHRONOUS"}
+    use_stack_middleware(own)
+    assert own == {name: "SYNCHRONOUS"}  # a user's choice stands
+    assert node_env(7)[name] == os.environ.get(name, "ASYNCHRONOUS")  # bringup's children
 
 
 NODES = {"tamp-planner-node": "tamp_planner.ros.planner_node",

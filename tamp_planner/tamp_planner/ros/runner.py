@@ -1,6 +1,8 @@
 """One `main` for every node of the stack, and the executor loop they share.
 
 `run_node(name, make, args)`:
+- Fast DDS publishes asynchronously (PUBLICATION_MODE) unless the environment says
+  otherwise, so that no publish waits for a dead reader;
 - `rclpy.init` with rclpy's own signal handlers off; a malformed `--ros-args` (rcl
   refuses it) is one line on stderr and exit 2;
 - SIGINT and SIGTERM set the stop event that `make(stop)` was given;
@@ -60,6 +62,20 @@ def spin_until(node: Node, stop: threading.Event, shutdown: Callable[[], None]) 
         rclpy.try_shutdown()
 
 
+#: Fast DDS publishes from a thread of its own (rmw_fastrtps' ASYNCHRONOUS mode): a publish
+#: returns once the message is queued. In its default (SYNCHRONOUS) mode a publish to a
+#: reader that stopped reading and was killed waited for it about 1 s, holding the GIL: the
+#: sim bridge's physics thread, and every other thread of the node, stood still
+#: (docs/ros.md, "Reliability").
+PUBLICATION_MODE = ("RMW_FASTRTPS_PUBLICATION_MODE", "ASYNCHRONOUS")
+
+
+def use_stack_middleware(env: dict[str, str] | os._Environ = os.environ) -> None:
+    """Set the stack's Fast DDS publication mode (PUBLICATION_MODE) in `env`, unless it is
+    set there already. Before rclpy.init."""
+    env.setdefault(*PUBLICATION_MODE)
+
+
 def _init(args: list[str] | None) -> str | None:
     """rclpy.init; None, or why rcl refused the arguments (one line). rcl's own log line
     about it goes to a scratch file rather than the terminal; on success whatever rcl said
@@ -87,6 +103,7 @@ def run_node(name: str, make: Callable[[threading.Event], Node], args: list[str]
              ) -> int:
     """Build the node with make(stop) and serve it until SIGINT/SIGTERM (see the module
     docstring). Returns the exit status: 0, 1 (the node's own fault) or 2 (bad arguments)."""
+    use_stack_middleware()
     problem = _init(args)
     if problem is not None:
         print(f"{name}: error: bad ROS arguments: {problem}", file=sys.stderr)
