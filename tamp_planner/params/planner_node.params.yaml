@@ -112,6 +112,12 @@ tamp_planner:
     #   without, 2 with. (default true)
     # risk_fallback: true
 
+    # The fallback judges each option's drops over at least this many samples (its Q and
+    #   confirmation samples, more drawn where those are fewer). From the margin a push that
+    #   drops the object 1-2 times in 100 passed its 20 + 400/m/s samples unseen while a slower
+    #   one that never drops was next in line. 0: the confirmation samples only. (default 0)
+    # risk_fallback_samples: 0
+
     # Where the target is in the margin: this many more candidates that push it back into the
     #   safe zone first (at 45 degrees to the centre line of its table rectangle, then to the
     #   goal: `Task.recovery_path`), of n_min to n_max actions like the others. The straight

@@ -166,6 +166,11 @@ class PlannerConfig:
     #: the margin was a fast push that threw the object. chosen on push-high tuning seeds
     #: 0-199 at high (docs/planner.md): 4 drops without, 2 with.
     risk_fallback: bool = True
+    #: The fallback judges each option's drops over at least this many samples (its Q and
+    #: confirmation samples, more drawn where those are fewer). From the margin a push that
+    #: drops the object 1-2 times in 100 passed its 20 + 400/m/s samples unseen while a
+    #: slower one that never drops was next in line. 0: the confirmation samples only.
+    risk_fallback_samples: int = 0
     #: Where the target is in the margin: this many more candidates that push it back
     #: into the safe zone first (at 45 degrees to the centre line of its table rectangle,
     #: then to the goal: `Task.recovery_path`), of n_min to n_max actions like the others.
@@ -257,6 +262,7 @@ class PlannerConfig:
             "risk_buffer_m": self.risk_buffer_m >= 0,
             "param_variants": self.param_variants >= 1,
             "risk_recovery": self.risk_recovery >= 0,
+            "risk_fallback_samples": self.risk_fallback_samples >= 0,
             "i_max": self.i_max >= 0,
             "update": self.update in ("greedy", "mppi"),
             "mppi_lambda": self.mppi_lambda > 0,

@@ -233,23 +233,26 @@ class TAMPC(Planner):
         return best, judged[best]
 
     def _judged_share(self, state: np.ndarray, action: np.ndarray, drawn: np.ndarray,
-                      buffer: float | None = None) -> float:
+                      buffer: float | None = None, at_least: int = 0) -> float:
         """The unsafe share (`unsafe_share`'s buffer) of first action (NU,) over its samples
         `drawn` (Q, nstate) and, where those meet the chance constraint, its confirmation
-        samples: how the screen and the fallback judge each option."""
+        samples, at least `at_least` samples in all: how the screen and the fallback judge
+        each option."""
         share = float(self.unsafe_share(drawn, buffer))
-        extra = self._confirmations(action)
+        extra = self._confirmations(action, at_least - len(drawn))
         if extra > 0 and share <= self.cfg.risk_unsafe_share:
             share = self._confirm(state, action, share, len(drawn), extra, buffer)
         return share
 
-    def _confirmations(self, action: np.ndarray) -> int:
+    def _confirmations(self, action: np.ndarray, at_least: int = 0) -> int:
         """How many confirmation samples first action (NU,) gets: risk_confirm_samples per
-        m/s of its speed, rounded up; none where every sample is the same outcome (b = 0
-        and no prior: more of them would repeat the Q samples' verdict)."""
+        m/s of its speed, rounded up, and at least `at_least`; none where every sample is
+        the same outcome (b = 0 and no prior: more of them would repeat the Q samples'
+        verdict)."""
         if self.b == 0.0 and self.sample_pool is self.rollouts:
             return 0
-        return math.ceil(self.cfg.risk_confirm_samples * np.linalg.norm(action[:2]) - 1e-9)
+        per_speed = math.ceil(self.cfg.risk_confirm_samples * np.linalg.norm(action[:2]) - 1e-9)
+        return max(per_speed, at_least)
 
     #: confirmation samples are drawn in this many batches, stopping at the first batch
     #: after which the candidate can no longer meet the constraint
@@ -280,11 +283,11 @@ class TAMPC(Planner):
         """Where no candidate meets the chance constraint on the safe zone (the object is
         in the margin, or every push may put it there): first keep it on the table. The
         same constraint on dropping it (a sample off the table or fallen, with its
-        confirmation samples), over the candidates' first actions, then their slower
-        versions (FALLBACK_SCALES), the fastest first and by value within a speed (running
-        cost over their samples plus the rest of the candidate's value, `rest` (N,)): slow
-        down only as far as keeping it on the table needs. Where none meets it, the least
-        likely to drop.
+        confirmation samples, at least risk_fallback_samples in all), over the candidates'
+        first actions, then their slower versions (FALLBACK_SCALES), the fastest first and
+        by value within a speed (running cost over their samples plus the rest of the
+        candidate's value, `rest` (N,)): slow down only as far as keeping it on the table
+        needs. Where none meets it, the least likely to drop.
         Returns (candidate, action (NU,), its samples (Q, nstate), info: drop_share,
         fallback_scale)."""
         q, off_table = samples.shape[1], -self.world.scene.safe_margin
@@ -295,9 +298,9 @@ class TAMPC(Planner):
             costs, drawn = self._sample_first(state, slowed, q)
             options += [(float(costs[i].mean() + rest[i]), i, scale, slowed[i], drawn[i])
                         for i in range(len(first))]
-        judged = []
+        judged, at_least = [], self.cfg.risk_fallback_samples
         for value, i, scale, action, drawn in sorted(options, key=lambda o: (-o[2], o[0])):
-            share = self._judged_share(state, action, drawn, off_table)
+            share = self._judged_share(state, action, drawn, off_table, at_least)
             if share <= self.cfg.risk_unsafe_share:
                 return i, action.copy(), drawn, {"drop_share": share, "fallback_scale": scale}
             judged.append((share, value, i, scale, action, drawn))
