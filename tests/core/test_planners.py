@@ -221,6 +221,27 @@ def test_from_the_margin_the_fallback_keeps_the_object_on_the_table_by_pushing_s
     planner.close()
 
 
+def test_the_fallback_judges_an_option_over_at_least_risk_fallback_samples() -> None:
+    """A slow push from the margin that keeps the object on the table: accepted at its own
+    speed either way, after its Q samples and 400 per m/s more (20 at 0.05 m/s), or after
+    as many more as make risk_fallback_samples (80 more for 100). Before judging, the
+    fallback draws Q samples of each slower version (2 x 20)."""
+    world, x0 = _in_margin(0.09)
+    first = np.array([[0.0, 0.05, 0.0, 0.0]])
+    drawn_rows = {}
+    for at_least in (0, 100):
+        cfg = config_of(world.scene).replace(risk_fallback_samples=at_least)
+        planner = make_planner("tampc", world, cfg, 0.075, np.random.default_rng(0))
+        _, samples = planner._sample_first(x0, first, cfg.q_samples)
+        s0 = planner.rollouts.steps_simulated
+        _, action, _, info = planner.fallback(x0, first, np.zeros(1), np.zeros(1), samples)
+        assert info["fallback_scale"] == 1.0 and info["drop_share"] == 0.0
+        drawn_rows[at_least] = ((planner.rollouts.steps_simulated - s0)
+                                / (cfg.steps_per_action + cfg.settle_steps))
+        planner.close()
+    assert drawn_rows == {0: 40 + 20, 100: 40 + 80}
+
+
 def test_the_recovery_route_goes_back_to_the_centre_line_only_from_the_margin() -> None:
     """From the margin: at 45 degrees to the strip's centre line, towards the goal, then to
     the goal. None from the safe zone, or where the goal is nearer than that point."""
