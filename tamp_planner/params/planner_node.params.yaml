@@ -115,7 +115,10 @@ tamp_planner:
     # The fallback judges each option's drops over at least this many samples (its Q and
     #   confirmation samples, more drawn where those are fewer). From the margin a push that
     #   drops the object 1-2 times in 100 passed its 20 + 400/m/s samples unseen while a slower
-    #   one that never drops was next in line. 0: the confirmation samples only. (default 0)
+    #   one that never drops was next in line. 0: the confirmation samples only. Not adopted:
+    #   200 (with risk_recovery=2) kept 13 of the 14 tuning episodes that reach the fallback
+    #   against 11, but 6 of 10 such evaluation episodes against 8, at 3x the planning work
+    #   (docs/planner.md, "More samples in the fallback"). (default 0)
     # risk_fallback_samples: 0
 
     # Where the target is in the margin: this many more candidates that push it back into the

@@ -170,6 +170,9 @@ class PlannerConfig:
     #: confirmation samples, more drawn where those are fewer). From the margin a push that
     #: drops the object 1-2 times in 100 passed its 20 + 400/m/s samples unseen while a
     #: slower one that never drops was next in line. 0: the confirmation samples only.
+    #: Not adopted: 200 (with risk_recovery=2) kept 13 of the 14 tuning episodes that reach
+    #: the fallback against 11, but 6 of 10 such evaluation episodes against 8, at 3x the
+    #: planning work (docs/planner.md, "More samples in the fallback").
     risk_fallback_samples: int = 0
     #: Where the target is in the margin: this many more candidates that push it back
     #: into the safe zone first (at 45 degrees to the centre line of its table rectangle,
