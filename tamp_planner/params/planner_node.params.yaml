@@ -121,6 +121,13 @@ tamp_planner:
     #   (docs/planner.md, "More samples in the fallback"). (default 0)
     # risk_fallback_samples: 0
 
+    # The order in which the fallback tries its options: "speed", the fastest first and by value
+    #   within a speed (slow down only as far as keeping the object needs); "value", by value
+    #   alone (the running cost over the option's samples plus the rest of its candidate's
+    #   sequence, whose edge cost grows with the depth in the margin: the option whose whole
+    #   plan brings the object back inward best). Not tuned: "speed". (default speed)
+    # risk_fallback_order: speed
+
     # Where the target is in the margin: this many more candidates that push it back into the
     #   safe zone first (at 45 degrees to the centre line of its table rectangle, then to the
     #   goal: `Task.recovery_path`), of n_min to n_max actions like the others. The straight

@@ -174,6 +174,12 @@ class PlannerConfig:
     #: the fallback against 11, but 6 of 10 such evaluation episodes against 8, at 3x the
     #: planning work (docs/planner.md, "More samples in the fallback").
     risk_fallback_samples: int = 0
+    #: The order in which the fallback tries its options: "speed", the fastest first and
+    #: by value within a speed (slow down only as far as keeping the object needs);
+    #: "value", by value alone (the running cost over the option's samples plus the rest of
+    #: its candidate's sequence, whose edge cost grows with the depth in the margin: the
+    #: option whose whole plan brings the object back inward best). Not tuned: "speed".
+    risk_fallback_order: str = "speed"
     #: Where the target is in the margin: this many more candidates that push it back
     #: into the safe zone first (at 45 degrees to the centre line of its table rectangle,
     #: then to the goal: `Task.recovery_path`), of n_min to n_max actions like the others.
@@ -268,6 +274,7 @@ class PlannerConfig:
             "risk_fallback_samples": self.risk_fallback_samples >= 0,
             "i_max": self.i_max >= 0,
             "update": self.update in ("greedy", "mppi"),
+            "risk_fallback_order": self.risk_fallback_order in ("speed", "value"),
             "mppi_lambda": self.mppi_lambda > 0,
             "mpc_speed": self.mpc_speed > 0,
             "mpc_horizon": self.mpc_horizon >= 0,

@@ -287,7 +287,8 @@ class TAMPC(Planner):
         first actions, then their slower versions (FALLBACK_SCALES), the fastest first and
         by value within a speed (running cost over their samples plus the rest of the
         candidate's value, `rest` (N,)): slow down only as far as keeping it on the table
-        needs. Where none meets it, the least likely to drop.
+        needs; or by value alone (risk_fallback_order "value"). Where none meets it, the
+        least likely to drop.
         Returns (candidate, action (NU,), its samples (Q, nstate), info: drop_share,
         fallback_scale)."""
         q, off_table = samples.shape[1], -self.world.scene.safe_margin
@@ -299,7 +300,9 @@ class TAMPC(Planner):
             options += [(float(costs[i].mean() + rest[i]), i, scale, slowed[i], drawn[i])
                         for i in range(len(first))]
         judged, at_least = [], self.cfg.risk_fallback_samples
-        for value, i, scale, action, drawn in sorted(options, key=lambda o: (-o[2], o[0])):
+        by_value = self.cfg.risk_fallback_order == "value"
+        order = sorted(options, key=lambda o: (o[0],) if by_value else (-o[2], o[0]))
+        for value, i, scale, action, drawn in order:
             share = self._judged_share(state, action, drawn, off_table, at_least)
             if share <= self.cfg.risk_unsafe_share:
                 return i, action.copy(), drawn, {"drop_share": share, "fallback_scale": scale}

@@ -10,7 +10,7 @@ import pytest
 from tamp_planner.actions import recovery_route
 from tamp_planner.config import PlannerConfig
 from tamp_planner.episode import Executor, run_episode
-from tamp_planner.planners import make_planner
+from tamp_planner.planners import TAMPC, make_planner
 from tamp_planner.scenarios import make_scene
 from tamp_planner.task import config_of
 from tamp_planner.world import World
@@ -240,6 +240,25 @@ def test_the_fallback_judges_an_option_over_at_least_risk_fallback_samples() -> 
                                 / (cfg.steps_per_action + cfg.settle_steps))
         planner.close()
     assert drawn_rows == {0: 40 + 20, 100: 40 + 80}
+
+
+def test_the_fallback_tries_the_fastest_first_or_by_value_alone() -> None:
+    """The same slow push from the margin, safe at every speed, whose own value is made
+    the worst: tried fastest first it is taken as it is; by value alone (the rest of its
+    sequence costing nothing) one of its slower versions, judged by its samples' cost."""
+    world, x0 = _in_margin(0.09)
+    first = np.array([[0.0, 0.05, 0.0, 0.0]])
+    scales = {}
+    for order in ("speed", "value"):
+        cfg = config_of(world.scene).replace(risk_fallback_order=order)
+        planner = make_planner("tampc", world, cfg, 0.075, np.random.default_rng(0))
+        _, samples = planner._sample_first(x0, first, cfg.q_samples)
+        _, _, _, info = planner.fallback(x0, first, np.array([1e6]), np.zeros(1), samples)
+        scales[order] = info["fallback_scale"]
+        planner.close()
+    assert scales["speed"] == 1.0 and scales["value"] in TAMPC.FALLBACK_SCALES
+    with pytest.raises(ValueError, match="risk_fallback_order"):
+        config_of(world.scene).replace(risk_fallback_order="fastest")
 
 
 def test_the_recovery_route_goes_back_to_the_centre_line_only_from_the_margin() -> None:
