@@ -125,7 +125,8 @@ tamp_planner:
     #   within a speed (slow down only as far as keeping the object needs); "value", by value
     #   alone (the running cost over the option's samples plus the rest of its candidate's
     #   sequence, whose edge cost grows with the depth in the margin: the option whose whole
-    #   plan brings the object back inward best). Not tuned: "speed". (default speed)
+    #   plan brings the object back inward best). "speed": "value" kept 12 of the 14 tuning
+    #   episodes that reach the fallback, against 11 (docs/planner.md). (default speed)
     # risk_fallback_order: speed
 
     # Where the target is in the margin: this many more candidates that push it back into the

@@ -178,7 +178,8 @@ class PlannerConfig:
     #: by value within a speed (slow down only as far as keeping the object needs);
     #: "value", by value alone (the running cost over the option's samples plus the rest of
     #: its candidate's sequence, whose edge cost grows with the depth in the margin: the
-    #: option whose whole plan brings the object back inward best). Not tuned: "speed".
+    #: option whose whole plan brings the object back inward best). "speed": "value" kept
+    #: 12 of the 14 tuning episodes that reach the fallback, against 11 (docs/planner.md).
     risk_fallback_order: str = "speed"
     #: Where the target is in the margin: this many more candidates that push it back
     #: into the safe zone first (at 45 degrees to the centre line of its table rectangle,

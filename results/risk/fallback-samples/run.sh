@@ -1,5 +1,6 @@
 #!/bin/bash
-# Issue 25: more samples in the fallback (risk_fallback_samples), with and without recovery
+# Issue 25: more samples in the fallback (risk_fallback_samples), or its options tried by
+# value alone (risk_fallback_order=value; commit 31af54b), with and without recovery
 # candidates (risk_recovery=2), on the 14 push-high tuning seeds at high whose episodes in
 # results/risk/recovery/base entered the fallback (the only ones the fallback can change:
 # the same 14 in recovery2). TAMPC with the centred prior. One JSON line per episode,
@@ -19,3 +20,5 @@ run() {  # run NAME SETTINGS...
 run samples200 --set risk_fallback_samples=200
 run samples200_recovery2 --set risk_fallback_samples=200 --set risk_recovery=2
 run samples100_recovery2 --set risk_fallback_samples=100 --set risk_recovery=2
+run order_value --set risk_fallback_order=value
+run order_value_recovery2 --set risk_fallback_order=value --set risk_recovery=2
