@@ -159,8 +159,16 @@ class Probe:
         self.lock = threading.Lock()
         self.heard: dict[str, list[tuple[float, object]]] = {}
         self._subscriptions: dict[str, object] = {}
-        self._thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
+
+    def _spin(self) -> None:
+        """Spin until close(): the executor is shut down only once this has returned (shut
+        down under a running spin, its guard condition went away under it: rclpy's
+        InvalidHandle in the spin thread)."""
+        while not self._stop.is_set() and self.context.ok():
+            self.executor.spin_once(timeout_sec=0.05)
 
     def listen(self, msg_type: type, topic: str, qos: QoSProfile = SENSOR_QOS) -> None:
         """Record every message on topic as (arrival time, msg)."""
@@ -197,8 +205,9 @@ class Probe:
 
     def close(self) -> None:
         """Stop spinning and shut the context down."""
-        self.executor.shutdown(timeout_sec=2.0)
+        self._stop.set()
         self._thread.join(timeout=5.0)
+        self.executor.shutdown(timeout_sec=2.0)
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
 

@@ -164,14 +164,24 @@ def test_planner_killed_mid_action_the_bridge_stops_the_gripper(tmp_path: Path, 
     t_stop, stopped = next((t, m) for t, m in probe.messages(interface.JOINT_STATES, t_kill)
                            if speed(m) < 1e-3)
     stamp = stopped.header.stamp.sec + 1e-9 * stopped.header.stamp.nanosec
-    # heard: the stop's arrival here; stamped: the physics step it shows (the bridge stamps
-    # each state at its step's due time). A stall in the bridge's publish (Fast DDS waiting
-    # on the dead planner's shared-memory port, GIL held) delays both; the transport alone,
-    # only the first
     print(f"planner SIGKILL -> gripper stopped: heard in {1000 * (t_stop - t_kill):.0f} ms, "
           f"stamped {1000 * (stamp - wall_kill):.0f} ms after the kill")
     record_property("planner_kill_stop_s", round(t_stop - t_kill, 4))
-    assert t_stop - t_kill < 0.2
+    # The bound is on how far the gripper went on after the kill: at most 0.2 s of the
+    # fastest motion heard around it (the watchdog's 0.1 s, then the stop), plus 2 mm. Not
+    # on the wall clock: about 1 run in 50 the bridge's physics thread stands still for 3-4 s
+    # at the kill, in Fast DDS (its log: "physics fell behind real time ... 3 s of sim time
+    # dropped"; docs/ros.md, "Reliability"). The simulated gripper does not move meanwhile,
+    # but the stop is heard that much later.
+    around = probe.messages(interface.JOINT_STATES, t_kill - 0.1)
+    before = [m for t, m in around if t <= t_kill]
+    start = before[-1] if before else around[0][1]
+    fastest = max(speed(m) for t, m in around if t <= t_stop)
+    travelled = math.hypot(stopped.position[0] - start.position[0],
+                           stopped.position[1] - start.position[1])
+    record_property("planner_kill_travel_m", round(travelled, 4))
+    print(f"  travelled {1000 * travelled:.1f} mm after it (fastest {fastest:.3f} m/s)")
+    assert travelled <= 0.2 * fastest + 0.002
 
 
 class FakeMocap:
