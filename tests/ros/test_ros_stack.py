@@ -169,7 +169,7 @@ def test_planner_killed_mid_action_the_bridge_stops_the_gripper(tmp_path: Path, 
     record_property("planner_kill_stop_s", round(t_stop - t_kill, 4))
     # The bound is on how far the gripper went on after the kill: at most 0.2 s of the
     # fastest motion heard around it (the watchdog's 0.1 s, then the stop), plus 2 mm. Not
-    # on the wall clock: about 1 run in 50 the bridge's physics thread stands still for 3-4 s
+    # on the wall clock: about 1 run in 80 the bridge's physics thread stands still for 3-4 s
     # at the kill, in Fast DDS (its log: "physics fell behind real time ... 3 s of sim time
     # dropped"; docs/ros.md, "Reliability"). The simulated gripper does not move meanwhile,
     # but the stop is heard that much later.
