@@ -2,7 +2,8 @@
 
 `run_node(name, make, args)`:
 - Fast DDS publishes asynchronously (PUBLICATION_MODE) unless the environment says
-  otherwise, so that no publish waits for a dead reader;
+  otherwise: a publish does not wait on a reader that stopped reading (a stall at a
+  peer's death remains: docs/ros.md, "Reliability");
 - `rclpy.init` with rclpy's own signal handlers off; a malformed `--ros-args` (rcl
   refuses it) is one line on stderr and exit 2;
 - SIGINT and SIGTERM set the stop event that `make(stop)` was given;
@@ -66,7 +67,8 @@ def spin_until(node: Node, stop: threading.Event, shutdown: Callable[[], None]) 
 #: returns once the message is queued. In its default (SYNCHRONOUS) mode a publish to a
 #: reader that stopped reading and was killed waited for it about 1 s, holding the GIL: the
 #: sim bridge's physics thread, and every other thread of the node, stood still
-#: (docs/ros.md, "Reliability").
+#: (docs/ros.md, "Reliability"). It does not remove a 3-4 s stall of the sim bridge at a
+#: planner's SIGKILL, about 1 run in 80 (the same section).
 PUBLICATION_MODE = ("RMW_FASTRTPS_PUBLICATION_MODE", "ASYNCHRONOUS")
 
 
