@@ -31,10 +31,10 @@ from tamp_planner.ros.interface import (
     CLOCK,
     CLOCK_QOS,
     CMD_VEL,
-    COMMAND_QOS,
     FRAME,
     GRIPPER_CMD,
     JOINT_STATES,
+    LATEST_COMMAND_QOS,
     SENSOR_QOS,
     STAMP_TOLERANCE_S,
     TOOL_POSE,
@@ -89,8 +89,8 @@ class SimBridge(Node):
         self._reset: tuple[BridgeParams, threading.Event] | None = None
         self._reset_lock = threading.Lock()
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.create_subscription(TwistStamped, CMD_VEL, self._on_cmd_vel, COMMAND_QOS)
-        self.create_subscription(Float64, GRIPPER_CMD, self._on_gripper_cmd, COMMAND_QOS)
+        self.create_subscription(TwistStamped, CMD_VEL, self._on_cmd_vel, LATEST_COMMAND_QOS)
+        self.create_subscription(Float64, GRIPPER_CMD, self._on_gripper_cmd, LATEST_COMMAND_QOS)
         self._stop = stop
         self._thread = threading.Thread(target=self._physics, name="physics", daemon=True)
         self._thread.start()

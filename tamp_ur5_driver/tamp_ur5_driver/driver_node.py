@@ -35,11 +35,11 @@ from std_msgs.msg import Float64
 
 from tamp_planner.ros.interface import (
     CMD_VEL,
-    COMMAND_QOS,
     DIAGNOSTICS,
     FRAME,
     GRIPPER_CMD,
     JOINT_STATES,
+    LATEST_COMMAND_QOS,
     RELIABLE_QOS,
     SENSOR_QOS,
     TOOL_POSE,
@@ -90,8 +90,8 @@ class DriverNode(Node):
         self._tool_pub = self.create_publisher(PoseStamped, TOOL_POSE, SENSOR_QOS)
         self._joint_pub = self.create_publisher(JointState, JOINT_STATES, SENSOR_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS, RELIABLE_QOS)
-        self.create_subscription(TwistStamped, CMD_VEL, self._on_cmd_vel, COMMAND_QOS)
-        self.create_subscription(Float64, GRIPPER_CMD, self._on_gripper_cmd, COMMAND_QOS)
+        self.create_subscription(TwistStamped, CMD_VEL, self._on_cmd_vel, LATEST_COMMAND_QOS)
+        self.create_subscription(Float64, GRIPPER_CMD, self._on_gripper_cmd, LATEST_COMMAND_QOS)
         self.create_timer(0.5, self.publish_diagnostics)
         self._threads = [threading.Thread(target=self._run_arm, name="arm", daemon=True),
                          threading.Thread(target=self.mocap.run, args=(self.stop,),

@@ -38,8 +38,18 @@ from ..topics import (  # the names, frame and keys: one table, ROS-free (tamp_p
 )
 
 SENSOR_QOS: QoSProfile = qos_profile_sensor_data  #: best effort, keep last 5
-COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+#: What the planner (and bringup's supervisor) offers on /tamp/cmd_vel and /tamp/gripper_cmd:
+#: reliable, volatile, keep last 50 (1 s at 50 Hz). chosen: Fast DDS publishes from a thread
+#: of its own (runner.PUBLICATION_MODE), and a writer keeping only the last command lost the
+#: ones that thread had not sent yet on a loaded machine (3 of 4 runs at --real-time-factor 3
+#: beside two busy loops recorded under 20 of an action's 25 commands).
+COMMAND_QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE,
                          history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.VOLATILE)
+#: What the bridge and the driver subscribe with: the same, keep last 1 (they act on the
+#: latest command; one that came late is not queued behind it).
+LATEST_COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                                history=HistoryPolicy.KEEP_LAST,
+                                durability=DurabilityPolicy.VOLATILE)
 RELIABLE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 #: /tamp/plan and /tamp/status: reliable and transient-local, so a late joiner (the recorder
 #: subscribing as topics appear, a viewer) still gets the last messages. A volatile
