@@ -14,6 +14,12 @@ What "complete" means (for a run whose planner reported N executed actions):
   the action short (`action aborted: ...` or `action skipped: ...`: its motion capture
   failed), which is the run's story, not a hole in its record.
 
+"After" and "before" go by the planner's own header stamps (its node clock: sim time off
+real time), not by when the recorder received the messages: a recorder that stalled for
+a moment drains its subscriptions one topic after another, and logged the next plans
+before the last action's commands (at --real-time-factor 3 on a loaded machine: "1
+commands for action 1" of a whole run). An unstamped message goes by its log time.
+
 It reads with mcap_ros2's decoder (no rclpy, no graph). A truncated file is read up to
 where it ends, and says so. Exit status of the script: 0 complete, 1 incomplete, 2 the
 file cannot be read.
@@ -43,16 +49,23 @@ def _status_state(msg: object) -> tuple[str, str] | None:
     return (values["state"], values.get("reason", "")) if "state" in values else None
 
 
+def _stamp_ns(header: object, log_time: int) -> int:
+    """A message's header stamp (ns), or its log time (ns) if it is unstamped (zero)."""
+    stamp = header.stamp
+    ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+    return ns if ns else log_time
+
+
 def read_run(path: Path) -> tuple[list[str], list[int], list[tuple[int, bool]], bool]:
-    """(status states in order, /tamp/plan log times (ns), /tamp/cmd_vel (log time ns,
-    non-zero), truncated) of a recording."""
+    """(status states in order, /tamp/plan stamps (ns), /tamp/cmd_vel (stamp ns,
+    non-zero), truncated) of a recording; stamps as `_stamp_ns`."""
     states, plans, commands, _, truncated = read_run_with_cuts(path)
     return states, plans, commands, truncated
 
 
 def read_run_with_cuts(path: Path) -> tuple[list[str], list[int], list[tuple[int, bool]],
                                             list[int], bool]:
-    """read_run's figures, and the log times (ns) of the statuses that say an action was
+    """read_run's figures, and the stamps (ns) of the statuses that say an action was
     cut short by the planner itself (`action aborted: ...`, `action skipped: ...`: its
     motion capture failed), before the truncation flag."""
     cuts: list[int] = []
@@ -66,13 +79,14 @@ def read_run_with_cuts(path: Path) -> tuple[list[str], list[int], list[tuple[int
             if status is not None:
                 states.append(status[0])
                 if status[1].startswith(CUT_SHORT):
-                    cuts.append(log_time)
+                    cuts.append(_stamp_ns(decoded.header, log_time))
         elif topic == PLAN:
-            plans.append(log_time)
+            plans.append(_stamp_ns(decoded.markers[0].header, log_time) if decoded.markers
+                         else log_time)
         else:
             t = decoded.twist
-            commands.append((log_time, any(v != 0.0 for v in (t.linear.x, t.linear.y,
-                                                              t.angular.z))))
+            commands.append((_stamp_ns(decoded.header, log_time),
+                             any(v != 0.0 for v in (t.linear.x, t.linear.y, t.angular.z))))
     plans.sort()
     commands.sort()
     return states, plans, commands, sorted(cuts), recording.truncated

@@ -10,8 +10,10 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import Any
 
 from mcap.reader import make_reader
 from mcap.writer import Writer
@@ -70,41 +72,60 @@ def test_ten_short_episodes_are_recorded_whole(tmp_path: Path) -> None:
               f"moving commands, {len(commands)} commands, last status {states[-1]}")
 
 
+def _rewrite(src: Path, dst: Path,
+             each: Callable[[Any, Any, Callable[[str, int, bytes, int], None]], None]) -> None:
+    """dst: src passed message by message (log-time order) through each(channel, message,
+    write), which writes what it keeps with write(topic, log_time, data, publish_time) on
+    src's channels."""
+    with src.open("rb") as f, dst.open("wb") as out:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        writer = Writer(out)
+        writer.start(profile="ros2")
+        schemas = {sid: writer.register_schema(sc.name, sc.encoding, sc.data)
+                   for sid, sc in summary.schemas.items()}
+        channels = {c.topic: writer.register_channel(c.topic, c.message_encoding,
+                                                     schemas[c.schema_id], dict(c.metadata))
+                    for c in summary.channels.values()}
+
+        def write(topic: str, log_time: int, data: bytes, publish_time: int) -> None:
+            writer.add_message(channels[topic], log_time, data, publish_time)
+
+        for _, channel, message in reader.iter_messages(log_time_order=True):
+            each(channel, message, write)
+        writer.finish()
+
+
 def _copy_without(src: Path, dst: Path, topic: str, keep_first: int = 0,
                   cut_status: str | None = None) -> None:
     """dst: src with the messages of topic left out (after its first keep_first); with
     cut_status, a /tamp/status saying so (reason cut_status) just after every plan."""
-    with src.open("rb") as f, dst.open("wb") as out:
-        reader = make_reader(f)
-        writer = Writer(out)
-        writer.start(profile="ros2")
-        schemas: dict[int, int] = {}
-        channels: dict[int, int] = {}
-        seen = 0
-        for schema, channel, message in reader.iter_messages(log_time_order=True):
-            if schema.id not in schemas:
-                schemas[schema.id] = writer.register_schema(schema.name, schema.encoding,
-                                                            schema.data)
-            if channel.id not in channels:
-                channels[channel.id] = writer.register_channel(
-                    channel.topic, channel.message_encoding, schemas[schema.id],
-                    dict(channel.metadata))
-            if channel.topic == topic:
-                seen += 1
-                if seen > keep_first:
-                    continue
-            writer.add_message(channels[channel.id], message.log_time, message.data,
-                               message.publish_time)
-            if cut_status and channel.topic == PLAN:
-                status_channel = next(c for c in reader.get_summary().channels.values()
-                                      if c.topic == STATUS)
-                if status_channel.id in channels:
-                    data = serialize_message(status_msg({"state": "running",
-                                                         "reason": cut_status},
-                                                        Time().to_msg()))
-                    writer.add_message(channels[status_channel.id], message.log_time + 1,
-                                       data, message.log_time + 1)
-        writer.finish()
+    seen = [0]
+
+    def each(channel: Any, message: Any, write: Callable) -> None:
+        if channel.topic == topic:
+            seen[0] += 1
+            if seen[0] > keep_first:
+                return
+        write(channel.topic, message.log_time, message.data, message.publish_time)
+        if cut_status and channel.topic == PLAN:
+            # stamped as the planner would, just after its plan (rtf 1: wall time)
+            data = serialize_message(status_msg(
+                {"state": "running", "reason": cut_status},
+                Time(nanoseconds=message.log_time + 1).to_msg()))
+            write(STATUS, message.log_time + 1, data, message.log_time + 1)
+
+    _rewrite(src, dst, each)
+
+
+def _copy_logged_late(src: Path, dst: Path, topic: str, late_ns: int) -> None:
+    """dst: src with the messages of topic logged late_ns later (a recorder that stalled
+    on it and drained it after the other topics), their stamps as they were."""
+    def each(channel: Any, message: Any, write: Callable) -> None:
+        late = late_ns if channel.topic == topic else 0
+        write(channel.topic, message.log_time + late, message.data, message.publish_time + late)
+
+    _rewrite(src, dst, each)
 
 
 def test_the_check_names_what_a_recording_misses(tmp_path: Path) -> None:
@@ -123,6 +144,12 @@ def test_the_check_names_what_a_recording_misses(tmp_path: Path) -> None:
     _copy_without(mcap, excused, CMD_VEL,
                   cut_status="action aborted: pose of tool is stale (0.21 s old)")
     assert check_recording(excused, n) == [], check_recording(excused, n)
+    # the plans logged 2 s late (after their actions' commands): the commands still count
+    # for their action, as the check goes by the planner's stamps, not by when the
+    # recorder got round to a topic
+    late = tmp_path / "late.mcap"
+    _copy_logged_late(mcap, late, PLAN, 2_000_000_000)
+    assert check_recording(late, n) == [], check_recording(late, n)
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(mcap.read_bytes()[: mcap.stat().st_size // 2])
     assert check_recording(cut, n)  # half a file: truncated, the end missing
