@@ -53,6 +53,13 @@ def _client(port: int, out: Path, topics: list[str], *flags: str) -> subprocess.
                             stderr=subprocess.STDOUT, text=True)
 
 
+def _ready(proc: subprocess.Popen) -> None:
+    """Wait for the client to have loaded its libraries (its first line, "ready"): the run
+    is then watched from its start, however slow node is to start on a loaded machine."""
+    line = proc.stdout.readline()
+    assert line.strip() == "ready", line
+
+
 def _lines(path: Path) -> list[dict]:
     return [json.loads(line) for line in path.read_text().splitlines()]
 
@@ -87,6 +94,8 @@ def live_run(tmp_path_factory: pytest.TempPathFactory) -> dict:
     stuck = _client(port, tmp / "stuck.jsonl", [], "--all", "--stuck", "--drop-after", "60")
     said = stuck_said = ""
     try:
+        _ready(client)
+        _ready(stuck)
         done = subprocess.run(BRINGUP + ["--scenario", "push-low", "--seed", "3", "--record",
                                          str(mcap), "--domain", bringup_domain(92), "--json",
                                          "--live", str(port)],
@@ -107,8 +116,15 @@ def test_the_live_view_shows_every_message_as_recorded(live_run: dict) -> None:
     assert f"live view on ws://127.0.0.1:{live_run['port']}" in done.stderr
     assert "closed" in live_run["said"], live_run["said"]
     got, recorded = _received(lines), _recorded(mcap, WATCHED)
+    subscribed = {r["subscribed"]: r["at"] * 1_000_000 for r in lines if "subscribed" in r}
+    subscribed = {t: subscribed.get(t, float("nan")) for t in WATCHED}
     for topic in WATCHED:
-        assert got.get(topic), (topic, live_run["said"])
+        # the client, ready before the run, subscribes as each channel is made (at its first
+        # message): it misses at most the burst of history a latched topic gets at the match
+        after_first = (subscribed[topic] - recorded[topic][0][0]) / 1e9
+        before_last = (recorded[topic][-1][0] - subscribed[topic]) / 1e9
+        assert got.get(topic), (topic, live_run["said"], f"subscribed {after_first:.3f} s after "
+                                f"the first and {before_last:.3f} s before the last recorded")
         first = recorded[topic].index(got[topic][0])
         # from the first message received to the end of the run: all of them, in order
         assert got[topic] == recorded[topic][first:], topic

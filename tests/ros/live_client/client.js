@@ -1,7 +1,8 @@
 // A Foxglove WebSocket client built on Foxglove's own libraries (@foxglove/ws-protocol for the
 // protocol, @foxglove/rosmsg and @foxglove/rosmsg2-serialization for the ROS 2 schemas and CDR).
 // It connects to the live view, subscribes to the topics named, decodes every message and
-// writes one JSON line per message to OUT: {topic, logTime, data (base64), decoded}.
+// writes one JSON line per message to OUT: {topic, logTime, data (base64), decoded}, and one
+// per subscription: {subscribed: TOPIC, at: wall time in ms}.
 //
 //   node client.js URL OUT TOPIC... [--stuck] [--try-commands] [--play] [--deadline S]
 //
@@ -11,7 +12,7 @@
 // --try-commands: try to publish on /tamp/cmd_vel, set a parameter and call a service, and
 //   write the server's answers as {status} lines.
 // --play: send a playback control request to play (for a served recording).
-// Lines on stdout: "connected", "subscribed TOPIC", "closed". Exits when the server closes.
+// Lines on stdout: "ready" (loaded, about to connect), "connected", "subscribed TOPIC", "closed". Exits when the server closes.
 "use strict";
 const fs = require("fs");
 const WebSocket = require("ws");
@@ -102,6 +103,7 @@ function connect() {
       const reader = new MessageReader(parse(ch.schema, { ros2: true }));
       const sub = client.subscribe(ch.id);
       readers.set(sub, { topic: ch.topic, reader });
+      write({ subscribed: ch.topic, at: Date.now() });
       console.log(`subscribed ${ch.topic}`);
     }
     if (flags.has("--stuck") && !stuck) {
@@ -135,4 +137,5 @@ setTimeout(() => {
   console.log("deadline");
   process.exit(2);
 }, deadlineS * 1000 + 5000);
+console.log("ready");
 connect();
