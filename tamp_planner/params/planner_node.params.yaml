@@ -235,6 +235,12 @@ tamp_planner:
     # see lookahead (default 0.05)
     # lookahead_replan_m: 0.05
 
+    # A re-evaluation judges only the prepared candidates of the K least values again (0: all),
+    #   and all of them where none of those K meets the chance constraint (the fallback then has
+    #   every candidate). The repair's Q samples are proportional to K. chosen: 0 (off) until
+    #   measured to keep success (docs/planner.md). (default 0)
+    # lookahead_reevaluate_top: 0
+
     # w_e, edge cost weight. chosen: one sample outside the safe zone must outweigh several
     #   extra actions (k_act), so that risky fast pushes lose on narrow tables. (default 100.0)
     # weights.w_edge: 100.0

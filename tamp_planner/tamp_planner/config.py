@@ -255,6 +255,11 @@ class PlannerConfig:
     lookahead: bool = True
     lookahead_keep_m: float = 0.002
     lookahead_replan_m: float = 0.05
+    #: A re-evaluation judges only the prepared candidates of the K least values again (0:
+    #: all), and all of them where none of those K meets the chance constraint (the
+    #: fallback then has every candidate). The repair's Q samples are proportional to K.
+    #: chosen: 0 (off) until measured to keep success (docs/planner.md).
+    lookahead_reevaluate_top: int = 0
     weights: CostWeights = field(default_factory=CostWeights)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
 
@@ -283,6 +288,7 @@ class PlannerConfig:
             "max_linear_speed": self.max_linear_speed > 0,
             "lookahead_keep_m": self.lookahead_keep_m >= 0,
             "lookahead_replan_m": self.lookahead_replan_m >= self.lookahead_keep_m,
+            "lookahead_reevaluate_top": self.lookahead_reevaluate_top >= 0,
             "physics.noise_reach": self.physics.noise_reach is None or self.physics.noise_reach > 0,
             "physics.timestep": self.physics.timestep > 0,
             "physics.noise_period": self.physics.noise_period > 0,

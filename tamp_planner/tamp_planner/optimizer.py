@@ -38,6 +38,12 @@ class Optimized:
     iterations: int
     terms: dict[str, np.ndarray]
 
+    def take(self, idx: np.ndarray) -> Optimized:
+        """The candidates at indices idx (K,), in that order (the padding kept)."""
+        return Optimized(self.controls[idx], self.lengths[idx], self.per_action[idx],
+                         self.values[idx], self.boundaries[idx], self.settled[idx],
+                         self.iterations, {k: v[idx] for k, v in self.terms.items()})
+
     @property
     def costs(self) -> np.ndarray:
         """(N,) total cost of each optimized candidate."""

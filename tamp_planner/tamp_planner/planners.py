@@ -185,15 +185,20 @@ class TAMPC(Planner):
         return self._choose(state, self.optimizer.optimize(state, self._candidates(state),
                                                            self.rng))
 
-    def _choose(self, state: np.ndarray, opt: Optimized) -> Decision:
+    def _choose(self, state: np.ndarray, opt: Optimized,
+                may_fall_back: bool = True) -> Decision | None:
         """Alg. 1 lines 4-10: the optimized candidates' first actions judged from `state`
-        with the Q samples; the best one, and the rest of its sequence as the warm start."""
+        with the Q samples; the best one, and the rest of its sequence as the warm start.
+        With may_fall_back false: None where the fallback would be taken."""
         first = opt.controls[:, 0]
         running, samples, eligible = self.evaluate_first_actions(state, first, opt.values[:, 0])
         values = running + opt.values[:, 0]
         chosen, share = self.screen(state, first, values, samples, eligible)
         action, info = first[chosen].copy(), {}
-        if self.cfg.risk_fallback and share > self.cfg.risk_unsafe_share:
+        falls_back = self.cfg.risk_fallback and share > self.cfg.risk_unsafe_share
+        if falls_back and not may_fall_back:
+            return None
+        if falls_back:
             chosen, action, drawn, info = self.fallback(state, first, values, opt.values[:, 0],
                                                         samples)
             samples = samples.copy()
@@ -312,9 +317,17 @@ class TAMPC(Planner):
 
     def reevaluate(self, decision: Decision, state: np.ndarray) -> Decision:
         """The prepared candidates judged again from the observed state: their whole
-        sequences deterministically (the values), their first actions with the Q samples."""
+        sequences deterministically (the values), their first actions with the Q samples;
+        only the `lookahead_reevaluate_top` of least prepared value first, if set."""
         state = np.asarray(state, dtype=float)
-        return self._choose(state, self.optimizer.reevaluate(state, decision.candidates))
+        top, opt = self.cfg.lookahead_reevaluate_top, decision.candidates
+        if 0 < top < len(opt.lengths):
+            best = np.argsort(decision.values, kind="stable")[:top]
+            chosen = self._choose(state, self.optimizer.reevaluate(state, opt.take(best)),
+                                  may_fall_back=False)
+            if chosen is not None:
+                return chosen
+        return self._choose(state, self.optimizer.reevaluate(state, opt))
 
 
 class UAMPC(TAMPC):

@@ -313,3 +313,38 @@ def test_at_b0_no_confirmation_samples_are_drawn(push_high_world: World,
     noisy.screen(x0, first, np.array([1.0, 2.0]), samples, np.ones(2, dtype=bool))
     assert planner.rollouts.steps_simulated > s0  # with noise, candidate 1 is confirmed
     planner.close()
+
+
+def test_a_re_evaluation_judges_only_the_best_prepared_candidates_when_they_are_safe(
+        push_high_world: World, cfg: PlannerConfig) -> None:
+    """lookahead_reevaluate_top=2: from an observed state 5 mm off the predicted one, only the
+    two prepared candidates of least value are judged again, and one of them is chosen."""
+    planner = make_planner("tampc", push_high_world, cfg.replace(lookahead_reevaluate_top=2),
+                           0.075, np.random.default_rng(1))
+    x0 = push_high_world.get_state()
+    prepared = planner.decide(x0)
+    assert len(prepared.candidates.lengths) > 2
+    best = np.argsort(prepared.values, kind="stable")[:2]
+    gripper = push_high_world.gripper_pose(x0)
+    observed = push_high_world.with_poses(x0, gripper=[gripper[0] + 0.005, *gripper[1:]])
+    again = planner.reevaluate(prepared, observed)
+    assert np.array_equal(again.candidates.controls, prepared.candidates.controls[best])
+    assert again.info["unsafe_share"] <= cfg.risk_unsafe_share
+    assert np.array_equal(again.action, again.candidates.controls[again.chosen, 0])
+    planner.close()
+
+
+def test_a_re_evaluation_judges_every_candidate_where_the_best_are_unsafe(
+        push_high_world: World, cfg: PlannerConfig) -> None:
+    """Where none of the best two meets the chance constraint (here: a safe zone shrunk
+    to nothing by a 20 cm risk buffer), all the prepared candidates are judged again, so
+    that the fallback has every one of them."""
+    cfg = cfg.replace(lookahead_reevaluate_top=2, risk_buffer_m=0.2)
+    planner = make_planner("tampc", push_high_world, cfg, 0.075, np.random.default_rng(1))
+    x0 = push_high_world.get_state()
+    prepared = planner.decide(x0)
+    n = len(prepared.candidates.lengths)
+    assert n > 2 and prepared.info["unsafe_share"] > cfg.risk_unsafe_share
+    again = planner.reevaluate(prepared, x0)
+    assert len(again.candidates.lengths) == n and "fallback_scale" in again.info
+    planner.close()
