@@ -36,3 +36,13 @@ bench() {
     mv "$1/bench.json.part" "$1/bench.json"
   fi
 }
+
+# cell DIR SWEEP_ARGS...: one `tamp sweep SWEEP_ARGS --out DIR`, resumed where it stopped
+# and skipped once kept (a committed results.jsonl.gz with its commit.txt).
+cell() {
+  local out=$1; shift
+  [ -f "$out/results.jsonl.gz" ] && [ -f "$out/commit.txt" ] && return
+  resume "$out"
+  $T sweep "$@" --out "$out"
+  keep "$out"
+}
