@@ -237,8 +237,9 @@ tamp_planner:
 
     # A re-evaluation judges only the prepared candidates of the K least values again (0: all),
     #   and all of them where none of those K meets the chance constraint (the fallback then has
-    #   every candidate). The repair's Q samples are proportional to K. chosen: 0 (off) until
-    #   measured to keep success (docs/planner.md). (default 0)
+    #   every candidate). The repair's Q samples are proportional to K. tuned: 3 on push-high
+    #   tuning seeds 0-29 (a re-evaluation 19-34% shorter, success as today's on evaluation
+    #   seeds, docs/planner.md); 0 (off) until the study is re-run. (default 0)
     # lookahead_reevaluate_top: 0
 
     # w_e, edge cost weight. chosen: one sample outside the safe zone must outweigh several

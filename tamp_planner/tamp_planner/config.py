@@ -258,7 +258,8 @@ class PlannerConfig:
     #: A re-evaluation judges only the prepared candidates of the K least values again (0:
     #: all), and all of them where none of those K meets the chance constraint (the
     #: fallback then has every candidate). The repair's Q samples are proportional to K.
-    #: chosen: 0 (off) until measured to keep success (docs/planner.md).
+    #: tuned: 3 on push-high tuning seeds 0-29 (a re-evaluation 19-34% shorter, success as
+    #: today's on evaluation seeds, docs/planner.md); 0 (off) until the study is re-run.
     lookahead_reevaluate_top: int = 0
     weights: CostWeights = field(default_factory=CostWeights)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
