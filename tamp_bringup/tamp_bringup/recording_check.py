@@ -56,18 +56,12 @@ def _stamp_ns(header: object, log_time: int) -> int:
     return ns if ns else log_time
 
 
-def read_run(path: Path) -> tuple[list[str], list[int], list[tuple[int, bool]], bool]:
-    """(status states in order, /tamp/plan stamps (ns), /tamp/cmd_vel (stamp ns,
-    non-zero), truncated) of a recording; stamps as `_stamp_ns`."""
-    states, plans, commands, _, truncated = read_run_with_cuts(path)
-    return states, plans, commands, truncated
-
-
 def read_run_with_cuts(path: Path) -> tuple[list[str], list[int], list[tuple[int, bool]],
                                             list[int], bool]:
-    """read_run's figures, and the stamps (ns) of the statuses that say an action was
-    cut short by the planner itself (`action aborted: ...`, `action skipped: ...`: its
-    motion capture failed), before the truncation flag."""
+    """(status states in order, /tamp/plan stamps (ns), /tamp/cmd_vel (stamp ns,
+    non-zero), the stamps (ns) of the statuses that say an action was cut short by the
+    planner itself (`action aborted: ...`, `action skipped: ...`: its motion capture
+    failed), truncated) of a recording; stamps as `_stamp_ns`."""
     cuts: list[int] = []
     states: list[str] = []
     plans: list[int] = []
@@ -92,6 +86,15 @@ def read_run_with_cuts(path: Path) -> tuple[list[str], list[int], list[tuple[int
     return states, plans, commands, sorted(cuts), recording.truncated
 
 
+def cut_short(plans: list[int], cuts: list[int], n_actions: int) -> list[bool]:
+    """Per executed action (the first n_actions plans, as far as they go), whether a status
+    between its plan and the next says the planner cut it short (`read_run_with_cuts`'
+    plans and cuts, stamps in ns)."""
+    bounds = plans[:n_actions] + [2**63]
+    return [any(bounds[k] <= t < bounds[k + 1] for t in cuts)
+            for k in range(min(n_actions, len(plans)))]
+
+
 def check_recording(path: str | Path, n_actions: int, dt: float = 0.5,
                     rate_hz: float = 50.0) -> list[str]:
     """The problems of a run's recording whose planner executed n_actions (see the module
@@ -110,8 +113,8 @@ def check_recording(path: str | Path, n_actions: int, dt: float = 0.5,
         problems.append(f"{PLAN} holds {len(plans)} messages for {n_actions} decisions")
     need = COVERAGE * dt * rate_hz
     bounds = plans[:n_actions] + [2**63]
-    for k in range(min(n_actions, len(plans))):
-        if any(bounds[k] <= t < bounds[k + 1] for t in cuts):
+    for k, cut in enumerate(cut_short(plans, cuts, n_actions)):
+        if cut:
             continue  # the planner cut this action short, and its status says why
         moving = sum(1 for t, m in commands if m and bounds[k] <= t < bounds[k + 1])
         if moving < need:

@@ -21,7 +21,14 @@ from rclpy.serialization import serialize_message
 from rclpy.time import Time
 
 from rostools import bringup_domain, ros_env
-from tamp_bringup.recording_check import CMD_VEL, PLAN, STATUS, check_recording, read_run
+from tamp_bringup.recording_check import (
+    CMD_VEL,
+    PLAN,
+    STATUS,
+    check_recording,
+    cut_short,
+    read_run_with_cuts,
+)
 from tamp_planner.ros.markers import status_msg
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -61,15 +68,19 @@ def test_ten_short_episodes_are_recorded_whole(tmp_path: Path) -> None:
     for record, mcap in runs:
         assert record["recording"] == [], record  # bringup's own check of its recording
         assert record["scene"] == f"push-low-{record['seed']}", record
-        states, plans, commands, truncated = read_run(mcap)
+        states, plans, commands, cuts, truncated = read_run_with_cuts(mcap)
         final = "success" if record["success"] else "failed"
         assert not truncated and states[-1] == final, (mcap, states[-3:])
         assert len(plans) >= record["n_actions"] >= 1
         moving = sum(1 for _, m in commands if m)
-        assert moving >= 0.8 * 25 * record["n_actions"], (mcap, moving)  # 50 Hz for 0.5 s
+        # 50 Hz for 0.5 s, but for an action the planner cut short and said so (on a loaded
+        # machine the object's pose once went 0.2 s stale mid-push: "action aborted")
+        cut = sum(cut_short(plans, cuts, record["n_actions"]))
+        assert moving >= 0.8 * 25 * (record["n_actions"] - cut), (mcap, moving, cut)
         assert check_recording(mcap, record["n_actions"]) == []
-        print(f"{mcap.name}: {record['n_actions']} actions, {len(plans)} plans, {moving} "
-              f"moving commands, {len(commands)} commands, last status {states[-1]}")
+        print(f"{mcap.name}: {record['n_actions']} actions ({cut} cut short), {len(plans)} "
+              f"plans, {moving} moving commands, {len(commands)} commands, last status "
+              f"{states[-1]}")
 
 
 def _rewrite(src: Path, dst: Path,
