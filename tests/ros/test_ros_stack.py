@@ -119,8 +119,8 @@ def test_bringup_three_times_faster_than_real_time_is_whole_and_calibrates(
 
     Why exit 4 may pass: the planner streams at 150 Hz of wall time here, and when the VM
     slows (a fresh-clone run planned 1.7x slower than usual), its stream thread misses
-    ticks: 16-19 commands in 4 of 14 actions. The recording then holds every command
-    sent, and the check, which counts against dt x rate, not against what was sent,
+    ticks (most likely: a command lost on the way would look the same): 16-19 commands in
+    4 of 14 actions. The check counts against dt x rate, not against what was sent, and
     calls it a hole (docs/ros.md, "Reliability")."""
     mcap = tmp_path / "run.mcap"
     done = subprocess.run(BRINGUP + ["--robot", "sim", "--scenario", "push-high", "--seed", "5",
