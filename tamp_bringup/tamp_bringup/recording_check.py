@@ -86,13 +86,17 @@ def read_run_with_cuts(path: Path) -> tuple[list[str], list[int], list[tuple[int
     return states, plans, commands, sorted(cuts), recording.truncated
 
 
-def cut_short(plans: list[int], cuts: list[int], n_actions: int) -> list[bool]:
-    """Per executed action (the first n_actions plans, as far as they go), whether a status
-    between its plan and the next says the planner cut it short (`read_run_with_cuts`'
-    plans and cuts, stamps in ns)."""
+def _windows(plans: list[int], n_actions: int) -> list[tuple[int, int]]:
+    """[start, end) (stamps, ns) of each executed action: from its plan to the next (the
+    first n_actions plans, as far as they go; the last open-ended)."""
     bounds = plans[:n_actions] + [2**63]
-    return [any(bounds[k] <= t < bounds[k + 1] for t in cuts)
-            for k in range(min(n_actions, len(plans)))]
+    return list(zip(bounds[:-1], bounds[1:], strict=True))
+
+
+def cut_short(plans: list[int], cuts: list[int], n_actions: int) -> list[bool]:
+    """Per executed action (`_windows`), whether a status in its window says the planner
+    cut it short (`read_run_with_cuts`' plans and cuts, stamps in ns)."""
+    return [any(start <= t < end for t in cuts) for start, end in _windows(plans, n_actions)]
 
 
 def check_recording(path: str | Path, n_actions: int, dt: float = 0.5,
@@ -112,11 +116,11 @@ def check_recording(path: str | Path, n_actions: int, dt: float = 0.5,
     if len(plans) < n_actions:
         problems.append(f"{PLAN} holds {len(plans)} messages for {n_actions} decisions")
     need = COVERAGE * dt * rate_hz
-    bounds = plans[:n_actions] + [2**63]
-    for k, cut in enumerate(cut_short(plans, cuts, n_actions)):
+    windows = zip(_windows(plans, n_actions), cut_short(plans, cuts, n_actions), strict=True)
+    for k, ((start, end), cut) in enumerate(windows):
         if cut:
             continue  # the planner cut this action short, and its status says why
-        moving = sum(1 for t, m in commands if m and bounds[k] <= t < bounds[k + 1])
+        moving = sum(1 for t, m in commands if m and start <= t < end)
         if moving < need:
             problems.append(f"{CMD_VEL} has {moving} commands for action {k + 1} "
                             f"(needs {need:.0f} of {dt * rate_hz:.0f})")
