@@ -155,6 +155,12 @@ class PlannerConfig:
     #: safe zone 1 time in 6, a 0.1 m/s push almost never), so Q = 20 often misses it.
     #: 0: no confirmation. chosen: 400 (80 more at 0.2 m/s, 200 at 0.5 m/s).
     risk_confirm_samples: float = 400.0
+    #: Confirmation samples only where the risk is: a candidate none of whose Q samples
+    #: comes within this distance (m) of the edge it is judged against (the safe zone's,
+    #: or the table's in the fallback) is judged on its Q samples alone. On a wide table
+    #: most pushes end far from every edge, and their confirmation samples were most of the
+    #: planning work. 0: every candidate is confirmed (as before).
+    risk_confirm_near_m: float = 0.0
     #: The chance constraint counts a sample as unsafe this far (m) inside the safe zone
     #: already (an object at the margin has no safe push left on a narrow table). Not
     #: tuned: 0.
@@ -275,6 +281,7 @@ class PlannerConfig:
             "q_samples": self.q_samples >= 1,
             "risk_unsafe_share": 0.0 <= self.risk_unsafe_share <= 1.0,
             "risk_confirm_samples": self.risk_confirm_samples >= 0,
+            "risk_confirm_near_m": self.risk_confirm_near_m >= 0,
             "risk_buffer_m": self.risk_buffer_m >= 0,
             "param_variants": self.param_variants >= 1,
             "risk_recovery": self.risk_recovery >= 0,

@@ -51,6 +51,9 @@ class Planner:
     """Shared plumbing: a planning world, its rollout pool, the optimizer, an rng."""
 
     name = "base"
+    #: whether it judges actions by sampled outcomes (only then do a prior's variants,
+    #: `param_prior`, serve it)
+    samples_outcomes = False
 
     def __init__(self, world: World, cfg: PlannerConfig, b: float,
                  rng: np.random.Generator, rollouts: Rollouts | None = None) -> None:
@@ -64,7 +67,7 @@ class Planner:
         self._warm: np.ndarray | None = None
         #: where the Q samples run: the nominal pool, or variants drawn from a prior
         self.sample_pool: Rollouts | VariantRollouts = self.rollouts
-        if cfg.param_prior:
+        if cfg.param_prior and self.samples_outcomes:
             self.sample_pool = VariantRollouts(world, load_prior(cfg.param_prior),
                                                cfg.param_variants, rng.spawn(1)[0],
                                                cfg.nthread, self.rollouts)
@@ -112,6 +115,7 @@ class TAMPC(Planner):
     """Task-adaptive MPC: Alg. 1 with candidates from n_min to n_max actions."""
 
     name = "tampc"
+    samples_outcomes = True
 
     def _candidates(self, state: np.ndarray) -> list[np.ndarray]:
         cfg = self.cfg
@@ -241,13 +245,26 @@ class TAMPC(Planner):
                       buffer: float | None = None, at_least: int = 0) -> float:
         """The unsafe share (`unsafe_share`'s buffer) of first action (NU,) over its samples
         `drawn` (Q, nstate) and, where those meet the chance constraint, its confirmation
-        samples, at least `at_least` samples in all: how the screen and the fallback judge
-        each option."""
+        samples, at least `at_least` samples in all (only those where `drawn` ends far from
+        every edge: `risk_confirm_near_m`): how the screen and the fallback judge each
+        option."""
         share = float(self.unsafe_share(drawn, buffer))
         extra = self._confirmations(action, at_least - len(drawn))
+        if self._far_from_edges(drawn, buffer):
+            extra = max(0, at_least - len(drawn))
         if extra > 0 and share <= self.cfg.risk_unsafe_share:
             share = self._confirm(state, action, share, len(drawn), extra, buffer)
         return share
+
+    def _far_from_edges(self, drawn: np.ndarray, buffer: float | None) -> bool:
+        """Whether every sample of `drawn` (Q, nstate) ends farther than
+        `risk_confirm_near_m` inside the zone `unsafe_share`'s buffer judges (False where
+        that setting is 0: every candidate is confirmed)."""
+        near = self.cfg.risk_confirm_near_m
+        if near <= 0.0:
+            return False
+        buffer = self.cfg.risk_buffer_m if buffer is None else buffer
+        return float(self.unsafe_share(drawn, buffer + near)) == 0.0
 
     def _confirmations(self, action: np.ndarray, at_least: int = 0) -> int:
         """How many confirmation samples first action (NU,) gets: risk_confirm_samples per

@@ -15,9 +15,11 @@ nominal model.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
-from .reality import Reality, RealityError, draw, load_reality
+from .reality import PRESETS, Reality, RealityError, draw, load_reality
 from .rollout import Rollouts
 from .world import World
 
@@ -25,9 +27,24 @@ from .world import World
 NOT_MODEL = ("b", "mocap_noise_m", "mocap_noise_rad", "mocap_latency_s", "command_latency_s")
 
 
+#: Named priors. "centred": a prior that knows only the size of the model's errors, not
+#: their sign: friction (object's and table's) and mass within a third of the model's
+#: either way, 3 mm of size error, the centre of mass up to 1 cm off (the `lab` reality's
+#: model fields; Yu et al. 2016 measure 10-30% variation of planar pushing friction).
+PRIORS: dict[str, Reality] = {
+    "centred": Reality("centred", (0.67, 1.33), (0.67, 1.33), 0.003, 0.01, (0.67, 1.33)),
+}
+
+
 def load_prior(spec: str) -> Reality:
-    """A prior from a reality preset name or YAML file; only model fields may differ from
-    the exact cell. :raises RealityError: naming the field."""
+    """A prior by name (`PRIORS`: centred) or from a YAML file in the style of a reality;
+    only model fields may differ from the exact cell. :raises RealityError: naming the
+    field, or the unknown name."""
+    if spec in PRIORS:
+        return PRIORS[spec]
+    if spec in PRESETS or (not Path(spec).suffix and not Path(spec).exists()):
+        raise RealityError("param_prior", f"unknown prior {spec!r} (priors: "
+                                          f"{', '.join(PRIORS)}; or a YAML file)")
     prior = load_reality(spec)
     exact = Reality()
     for name in NOT_MODEL:

@@ -191,6 +191,30 @@ def test_confirmation_samples_a_fast_push_again_and_rejects_it_when_it_leaves_th
     planner.close()
 
 
+@pytest.mark.parametrize("near, outcomes, chosen", [(0.02, 0, 0), (0.1, 8 + 3, 1)])
+def test_confirmation_samples_only_near_an_edge(push_high_world: World, cfg: PlannerConfig,
+                                                near: float, outcomes: int,
+                                                chosen: int) -> None:
+    """risk_confirm_near_m: the fast push of the test above, whose made-up Q samples end
+    on the centre line (0.075 m inside the strip's safe zone sideways, about 0.05 m from
+    its near end), is confirmed only where the band reaches them; unconfirmed, it is
+    chosen: that is the setting's risk."""
+    x0 = push_high_world.get_state()
+    first = np.array([[0.6, 0.0, 0.0, 0.0], [0.0, 0.05, 0.0, 0.0]])
+    samples = _samples_at(push_high_world, [[0.0] * 20, [0.0] * 20])
+    planner = make_planner("tampc", push_high_world,
+                           cfg.replace(risk_unsafe_share=0.0, risk_confirm_samples=50.0,
+                                       risk_confirm_near_m=near),
+                           0.075, np.random.default_rng(0))
+    s0 = planner.rollouts.steps_simulated
+    got, share = planner.screen(x0, first, np.array([1.0, 2.0]), samples,
+                                np.ones(2, dtype=bool))
+    assert (got, share) == (chosen, 0.0)
+    done = (planner.rollouts.steps_simulated - s0) / (cfg.steps_per_action + cfg.settle_steps)
+    assert done == outcomes
+    planner.close()
+
+
 def _in_margin(x: float, y_from_start: float = 0.0) -> tuple[World, np.ndarray]:
     """push-high seed 0's world and a state with its object at x (m; the safe zone ends at
     0.075, the strip at 0.125), y_from_start further along, the gripper behind it."""

@@ -75,8 +75,15 @@ def test_a_planner_with_a_prior_samples_its_variants_and_is_reproducible(
 
 def test_a_bad_prior_is_refused_when_the_planner_starts(push_high_world: World,
                                                         cfg: PlannerConfig) -> None:
-    with pytest.raises(RealityError, match="unknown preset"):
-        make_planner("tampc", push_high_world, dataclasses.replace(cfg, param_prior="worn"),
-                     0.075, np.random.default_rng(0))
+    for name in ("worn", "lab"):  # a reality preset is not a prior: it has a b, noise, ...
+        with pytest.raises(RealityError, match=f"unknown prior '{name}' .priors: centred"):
+            make_planner("tampc", push_high_world, dataclasses.replace(cfg, param_prior=name),
+                         0.075, np.random.default_rng(0))
     with pytest.raises(ValueError, match="param_variants"):
         dataclasses.replace(cfg, param_variants=0)
+
+
+def test_the_named_centred_prior_is_the_committed_file() -> None:
+    from_file = load_prior(str(Path(__file__).parents[2] / "results/risk/priors/centred.yaml"))
+    assert dataclasses.replace(load_prior("centred"), name="") == \
+        dataclasses.replace(from_file, name="")
