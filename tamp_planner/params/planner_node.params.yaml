@@ -99,6 +99,13 @@ tamp_planner:
     #   chosen: 400 (80 more at 0.2 m/s, 200 at 0.5 m/s). (default 400.0)
     # risk_confirm_samples: 400.0
 
+    # Confirmation samples only where the risk is: a candidate none of whose Q samples comes
+    #   within this distance (m) of the edge it is judged against (the safe zone's, or the
+    #   table's in the fallback) is judged on its Q samples alone. On a wide table most pushes
+    #   end far from every edge, and their confirmation samples were most of the planning work.
+    #   0: every candidate is confirmed (as before). (default 0.0)
+    # risk_confirm_near_m: 0.0
+
     # The chance constraint counts a sample as unsafe this far (m) inside the safe zone already
     #   (an object at the margin has no safe push left on a narrow table). Not tuned: 0.
     #   (default 0.0)
