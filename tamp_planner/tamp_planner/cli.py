@@ -7,7 +7,7 @@
                [--workers N | --ray local|auto|HOST:PORT [--ray-cpus N]] [--snapshots K]
     tamp plot DIR                                  # redraw success_rate.png, total_time.png
     tamp bench [--repeats R] [--tries T] [--json]  # decision times vs. the physics limit
-    tamp report results/study [--plot]             # a kept study's Markdown tables
+    tamp report results/study [--plot]             # a kept study's tables, then adaptivity
 
 Exit status of `episode`: 0 success, 1 failure, 2 bad flag or scene file.
 """
@@ -151,7 +151,8 @@ def _parser() -> argparse.ArgumentParser:
     rp = sub.add_parser("report", help="the Markdown tables of a study under results/")
     rp.add_argument("dir", metavar="DIR")
     rp.add_argument("--plot", action="store_true",
-                    help="also redraw its figures (Fig. 7's PNGs, or sensitivity.png)")
+                    help="also redraw its figures (Fig. 7's PNGs and adaptivity.png, or "
+                         "sensitivity.png)")
     rp.add_argument("--level", metavar="NAME",
                     help="a study's rows of one uncertainty level only (the README's headline)")
     be = sub.add_parser("bench", help="decision times against the physics limit")
@@ -316,10 +317,13 @@ def _plot(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from .report import ReportError, plot, report
+    from .report import ReportError, adaptivity_report, plot, report
 
     try:
         print(report(Path(args.dir), level=args.level))
+        section = adaptivity_report(Path(args.dir), level=args.level)
+        if section is not None:
+            print("\n" + section)
         for path in plot(Path(args.dir)) if args.plot else []:
             print(path)
     except (ReportError, OSError, KeyError, ValueError) as exc:

@@ -82,6 +82,17 @@ class EpisodeResult:
     #: per decision: the share of the chosen candidate's samples that left the safe zone,
     #: as the chance constraint judged it (`TAMPC.screen`; None for MPC)
     unsafe_shares: list[float | None] = field(default_factory=list)
+    #: per action, on the observation its decision was made from (before it ran;
+    #: `action_geometry`): the target's remaining distance from done (m,
+    #: `Task.goal_distance`: push, to the goal circle; clutter, d_T to the hand point) and
+    #: its margins (m) to the table's edge along the action's planar direction and
+    #: sideways of it (the nearer side; None for a zero-velocity action)
+    action_goal_distances_m: list[float] = field(default_factory=list)
+    action_edge_margins_m: list[float | None] = field(default_factory=list)
+    action_side_margins_m: list[float | None] = field(default_factory=list)
+    #: the accuracy the task demands at its end (m, `Task.goal_size`: push, the goal's
+    #: radius; clutter, the hand's tolerance on d_T); None in records older than it
+    goal_size_m: float | None = None
 
     def to_dict(self) -> dict:
         """Plain dict for JSON."""
@@ -143,6 +154,26 @@ def dropped_objects(world: World, state: np.ndarray,
     return [n for n, bad in zip(world.object_names, off | fell, strict=True) if bad]
 
 
+def action_geometry(world: World, state: np.ndarray, action: np.ndarray
+                    ) -> tuple[float, float | None, float | None]:
+    """What the task demands of an action (NU,) decided on state (nstate,): the target's
+    remaining distance from done (m, `Task.goal_distance`) and its margins (m): how far its
+    centre can go along the action's planar velocity before it leaves the table top, and
+    sideways of it, to the nearer side (`Table.exit_distance`; the table, not the safe zone,
+    so that they stay defined in the safe margin; None for a zero-velocity action).
+    Clutter: the target's too (not the obstacles'): the hand pushes it along its own
+    direction once it touches it."""
+    distance = world.task.goal_distance(world, state)
+    velocity = np.asarray(action[:2], dtype=float)
+    if np.linalg.norm(velocity) < 1e-9:
+        return distance, None, None
+    table = world.scene.table
+    xy = world.object_positions(state)[world.target_index, :2]
+    normal = np.array([-velocity[1], velocity[0]])
+    side = min(table.exit_distance(xy, normal), table.exit_distance(xy, -normal))
+    return distance, table.exit_distance(xy, velocity), side
+
+
 def at_rest(world: World, state: np.ndarray) -> bool:
     """All objects slower than REST_SPEED."""
     return bool(np.all(world.object_speeds(state) < REST_SPEED))
@@ -180,6 +211,9 @@ class Progress:
     repairs: list[str] = field(default_factory=list)
     errors: list[float | None] = field(default_factory=list)
     shares: list[float | None] = field(default_factory=list)
+    distances: list[float] = field(default_factory=list)  #: per action (m)
+    margins: list[float | None] = field(default_factory=list)  #: per action, along (m)
+    sides: list[float | None] = field(default_factory=list)  #: per action, sideways (m)
     planning_s: float = 0.0
     execution_s: float = 0.0
 
@@ -195,6 +229,13 @@ class Progress:
         self.errors.append(None if error is None else round(error, 5))
         share = info.get("unsafe_share")
         self.shares.append(None if share is None else round(share, 4))
+
+    def measure(self, world: World, state: np.ndarray, action: np.ndarray) -> None:
+        """Count the task's demand when `action` is decided on `state` (`action_geometry`)."""
+        distance, along, side = action_geometry(world, state, action)
+        self.distances.append(round(distance, 5))
+        self.margins.append(None if along is None else round(along, 5))
+        self.sides.append(None if side is None else round(side, 5))
 
     @property
     def total_s(self) -> float:
@@ -266,6 +307,7 @@ def run_loop(world: World, policy: Planner, execution: Execution, cfg: PlannerCo
             decision = (pipeline.first(obs.state) if executed_s is None
                         else pipeline.finish(obs.state, executed_s))
             progress.add(decision)
+            progress.measure(world, obs.state, decision.action)
             if on_decision is not None:
                 on_decision(decision, obs, progress)
             if execution.streamed is not None:
@@ -289,6 +331,9 @@ def run_loop(world: World, policy: Planner, execution: Execution, cfg: PlannerCo
         planning_compute_s=float(sum(progress.compute)), decision_compute_s=progress.compute,
         decision_steps=progress.steps, repairs=progress.repairs,
         prediction_errors_m=progress.errors, unsafe_shares=progress.shares,
+        action_goal_distances_m=progress.distances, action_edge_margins_m=progress.margins,
+        action_side_margins_m=progress.sides,
+        goal_size_m=task.goal_size(world),
     )
 
 

@@ -18,7 +18,8 @@ from .episode import legacy
 class Record(TypedDict, total=False):
     """One line of a sweep's results.jsonl: an `EpisodeResult`'s fields (times in s,
     speeds in m/s, distances in m) and the sweep's own. Older records may lack the newer
-    keys (`reality`, `settings`, the per-decision lists); `cell` and `key` read them so."""
+    keys (`reality`, `settings`, the per-decision and per-action lists, `goal_size_m`); `cell`
+    and `key` read them so, and `adaptivity` says where they are missing."""
 
     scenario: str  #: the scene generator (push-high, ...)
     planner: str  #: tampc, uampc or mpc
@@ -42,6 +43,14 @@ class Record(TypedDict, total=False):
     repairs: list[str]
     prediction_errors_m: list[float | None]
     unsafe_shares: list[float | None]  #: per decision, the chance constraint's share
+    #: per action (m), on the observation it was decided on: the target's remaining
+    #: distance from done, and its margins to the table's edge along the action's planar
+    #: direction and sideways of it (None for a zero-velocity action);
+    #: `episode.action_geometry`
+    action_goal_distances_m: list[float]
+    action_edge_margins_m: list[float | None]
+    action_side_margins_m: list[float | None]
+    goal_size_m: float | None  #: the task's goal radius (clutter: hand tolerance), m
     level: str  #: the uncertainty level's name (or a calibration file)
     scene_seed: int
     config_hash: str  #: `study.config_hash` of the planner's settings

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import markdown
+from . import adaptivity, markdown
 from .records import Record, cell, parse_records
 from .scenarios import family
 from .stats import ci95, percent, wilson95
@@ -154,6 +154,57 @@ def study_table(records: list[Record], rates: dict[str, float]) -> str:
     return markdown.table(head, rows)
 
 
+def _interval(f: adaptivity.Fit | None, i: int) -> str:
+    """Coefficient i of a fit with its 95% interval, or – where there is no fit."""
+    if f is None:
+        return "–"
+    lo, hi = f.ci[i]
+    return f"{f.coef[i]:.2f} [{lo:.2f}, {hi:.2f}]"
+
+
+def adaptivity_table(records: list[Record]) -> str:
+    """Per scenario, level and planner: the actions and episodes fitted, the slope of speed
+    on the margin along the push and on the remaining distance (`adaptivity.fit`), the
+    correlation of the two, and the slope on the margin sideways (its own fit), each
+    (m/s)/m with its 95% interval; or one line where no record holds the geometry."""
+    table = adaptivity.action_table(records)
+    if not len(table.speed):
+        return ("Adaptivity: not recorded (these records predate the per-action margins and "
+                "remaining distances, `action_edge_margins_m`).")
+    along, side = adaptivity.fits(table, "along"), adaptivity.fits(table, "side")
+    b = {(r["scenario"], r["level"]): r["uncertainty_b"] for r in records}
+    head = ["scenario", "level (b)", "planner", "actions", "episodes",
+            "speed on margin along the push ((m/s)/m, 95% CI)",
+            "speed on remaining distance ((m/s)/m, 95% CI)", "r(margin, distance)",
+            "speed on margin sideways ((m/s)/m, 95% CI)"]
+    rows = []
+    for key, f in along.items():
+        g = table.group(key)
+        r = "–" if f is None else f"{f.r:.2f}"
+        rows.append([key[0], f"{key[1]} ({b[key[:2]]:g})", key[2], f"{len(g.speed)}",
+                     f"{len(set(g.episode))}", _interval(f, 1), _interval(f, 2), r,
+                     _interval(side[key], 1)])
+    left = sum(not adaptivity.recorded(r) for r in records)
+    return (f"Adaptivity: speed = a + b_margin·margin + b_dist·distance per cell, OLS over "
+            f"its actions, 95% intervals from {adaptivity.RESAMPLES} bootstrap resamples of "
+            f"whole episodes (seed {adaptivity.SEED}); margins to the table's edge, along the "
+            f"push and sideways (its own fit)"
+            + (f"; {left} episodes without them left out" if left else "") + ".\n\n"
+            + markdown.table(head, rows))
+
+
+def adaptivity_report(d: Path, level: str | None = None) -> str | None:
+    """The adaptivity section of study directory d (`adaptivity_table`); None for a
+    sensitivity study (its settings' records are not one population)."""
+    d = Path(d)
+    if not _has_results(d):
+        return None
+    records = load_records(d)
+    if level is not None:
+        records = [r for r in records if r["level"] == level]
+    return adaptivity_table(records) if records else None
+
+
 def sensitivity_rows(d: Path) -> list[dict]:
     """Per setting directory of d (in the order of d/ORDER_FILE, then by name): its
     settings, planners and levels and, per scenario, the episodes, successes and total
@@ -247,11 +298,14 @@ def plot_sensitivity(rows: list[dict], out: Path) -> Path:
 
 
 def plot(d: Path) -> list[Path]:
-    """Redraw a study's figures into d: Fig. 7's success_rate.png and total_time.png, or
-    a sensitivity study's sensitivity.png. Raises ReportError if d holds no study."""
+    """Redraw a study's figures into d: Fig. 7's success_rate.png and total_time.png (and
+    adaptivity.png where its records hold the per-action geometry), or a sensitivity
+    study's sensitivity.png. Raises ReportError if d holds no study."""
     d = Path(d)
     if _has_results(d):
-        return study_plot(summarize(load_records(d)), d)
+        records = load_records(d)
+        extra = adaptivity.plot(records, d)
+        return study_plot(summarize(records), d) + ([extra] if extra else [])
     rows = sensitivity_rows(d) if d.is_dir() else []
     if not rows:
         raise ReportError(f"{d}: no results.jsonl(.gz), here or in a setting directory")
@@ -282,6 +336,6 @@ def report(d: Path, level: str | None = None) -> str:
             "\n\n" + sensitivity_table(rows))
 
 
-__all__ = ["ReportError", "bench_rates", "implied_wait", "load_records", "plot",
-           "plot_sensitivity", "rate_for", "report", "sensitivity_rows", "sensitivity_table",
-           "study_table"]
+__all__ = ["ReportError", "adaptivity_report", "adaptivity_table", "bench_rates",
+           "implied_wait", "load_records", "plot", "plot_sensitivity", "rate_for", "report",
+           "sensitivity_rows", "sensitivity_table", "study_table"]

@@ -69,6 +69,23 @@ class Rect:
                          0.0)
         return np.hypot(out[..., 0], out[..., 1])
 
+    def ray_span(self, xy: np.ndarray, direction: np.ndarray, margin: float = 0.0
+                 ) -> tuple[float, float] | None:
+        """The stretch (t0, t1) (m) of the ray xy + t * direction, t >= 0, that lies in the
+        closed rectangle shrunk by `margin`; None where the ray misses it. xy, direction:
+        (2,), direction a unit vector."""
+        half = np.array(self.size) / 2.0 - margin
+        t0, t1 = 0.0, math.inf
+        for k in range(2):
+            lo, hi = self.center[k] - half[k], self.center[k] + half[k]
+            if abs(direction[k]) < 1e-12:  # parallel to this pair of sides
+                if not lo <= xy[k] <= hi:
+                    return None
+                continue
+            a, b = (lo - xy[k]) / direction[k], (hi - xy[k]) / direction[k]
+            t0, t1 = max(t0, min(a, b)), min(t1, max(a, b))
+        return (t0, t1) if t0 <= t1 else None
+
 
 @dataclass(frozen=True)
 class Table:
@@ -87,6 +104,23 @@ class Table:
         for r in self.rects:
             best = np.minimum(best, r.distance_outside(xy, margin))
         return best
+
+    def exit_distance(self, xy: np.ndarray, direction: np.ndarray, margin: float = 0.0
+                      ) -> float:
+        """How far (m) a point xy (2,) can go along direction (2,) (any length > 0) before
+        it leaves the table shrunk by `margin`: the first point of the ray outside every
+        rectangle (the union's spans chained where they touch or overlap). 0 where xy is
+        not on it."""
+        xy = np.asarray(xy, dtype=float)
+        d = np.asarray(direction, dtype=float)
+        d = d / np.linalg.norm(d)
+        spans = sorted(s for s in (r.ray_span(xy, d, margin) for r in self.rects) if s)
+        reach = 0.0
+        for t0, t1 in spans:
+            if t0 > reach + 1e-9:  # a gap: the ray has left the table before this span
+                break
+            reach = max(reach, t1)
+        return float(reach) if spans and spans[0][0] <= 1e-9 else 0.0
 
     def bounds(self) -> tuple[float, float, float, float]:
         """(xmin, xmax, ymin, ymax) of the table top (m)."""

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from tamp_planner.cli import main
-from tamp_planner.report import ReportError, implied_wait, rate_for, report
+from tamp_planner.report import ReportError, adaptivity_report, implied_wait, rate_for, report
 from tamp_planner.stats import percent
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -98,17 +98,21 @@ def test_an_empty_directory_is_a_clear_error(tmp_path: Path, capsys) -> None:
 
 
 def test_the_docs_tables_are_the_report_of_the_committed_results() -> None:
-    """Every `tamp report` block of the README and of docs/ equals the report of its files."""
+    """Every `tamp report` block of the README and of docs/ equals the report of its files
+    (`--adaptivity`: the adaptivity section `tamp report` prints after the tables)."""
     seen = set()
     for page in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
-        blocks = re.findall(r"<!-- tamp report (\S+)((?: --level \S+)?) -->\n(.*?)"
-                            r"<!-- end report -->", page.read_text(), re.S)
-        for name, options, block in blocks:
+        blocks = re.findall(r"<!-- tamp report (\S+)((?: --level \S+)?)((?: --adaptivity)?) -->"
+                            r"\n(.*?)<!-- end report -->", page.read_text(), re.S)
+        for name, options, section, block in blocks:
             level = options.split()[-1] if options else None
-            assert block.strip() == report(ROOT / name, level=level).strip(), (
-                f"{page.name}'s {name}{options} is stale")
-            seen.add((page.name, name))
+            text = (adaptivity_report(ROOT / name, level=level) if section
+                    else report(ROOT / name, level=level))
+            assert block.strip() == text.strip(), (
+                f"{page.name}'s {name}{options}{section} is stale")
+            seen.add((page.name, name + section))
     assert ("README.md", "results/study") in seen and ("results.md", "results/study") in seen
+    assert ("results.md", "results/adaptivity/demo --adaptivity") in seen
 
 
 def test_one_table_builder_and_the_intervals() -> None:

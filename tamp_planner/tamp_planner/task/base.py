@@ -62,6 +62,11 @@ class Task:
         """How far (m) the target is from done (0 when done)."""
         raise NotImplementedError
 
+    def goal_size(self, world: World) -> float:
+        """The accuracy (m) the task demands at its end: how near done `goal_distance`
+        counts the target as there (push: the goal's radius)."""
+        raise NotImplementedError
+
     def in_place(self, world: World, state: np.ndarray) -> bool:
         """The target is where the task wants it (before the rest check of the episode)."""
         raise NotImplementedError

@@ -41,6 +41,10 @@ class ClutterTask(Task):
     def goal_distance(self, world: World, state: np.ndarray) -> float:
         return float(grasp.grasp_errors(world, state)[0])
 
+    def goal_size(self, world: World) -> float:
+        """HAND_TOLERANCE: the d_T within which L_f is zero (the hand's goal)."""
+        return grasp.HAND_TOLERANCE
+
     def in_place(self, world: World, state: np.ndarray) -> bool:
         return grasp.in_hand(world, state)
 

@@ -44,5 +44,8 @@ class PushTask(Task):
     def goal_distance(self, world: World, state: np.ndarray) -> float:
         return float(np.sqrt(push_terminal(world, state)))
 
+    def goal_size(self, world: World) -> float:
+        return float(world.scene.goal.radius)
+
     def in_place(self, world: World, state: np.ndarray) -> bool:
         return self.goal_distance(world, state) == 0.0
