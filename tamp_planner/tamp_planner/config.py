@@ -159,7 +159,9 @@ class PlannerConfig:
     #: comes within this distance (m) of the edge it is judged against (the safe zone's,
     #: or the table's in the fallback) is judged on its Q samples alone. On a wide table
     #: most pushes end far from every edge, and their confirmation samples were most of the
-    #: planning work. 0: every candidate is confirmed (as before).
+    #: planning work. 0: every candidate is confirmed (as before). Not adopted: 0.1 halved
+    #: push-low's steps per decision but dropped one object and stalled another in 200
+    #: evaluation episodes at low, where confirming all keeps every one (docs/planner.md).
     risk_confirm_near_m: float = 0.0
     #: The chance constraint counts a sample as unsafe this far (m) inside the safe zone
     #: already (an object at the margin has no safe push left on a narrow table). Not
