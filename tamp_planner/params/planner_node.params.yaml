@@ -146,11 +146,16 @@ tamp_planner:
     # risk_recovery: 0
 
     # Parameter uncertainty in the samples (beyond the paper, `tamp_planner.prior`): a prior
-    #   over the cell's model, a YAML file in the style of a reality (friction_scale,
-    #   mass_scale, table_friction_scale, size_error_m, com_offset_m), from which the planner
-    #   draws param_variants model variants at its start; its Q samples (and confirmation
-    #   samples) go round them. "": none, the nominal model only (the paper's). (default "")
-    # param_prior: ""
+    #   over the cell's model, by name (`prior.PRIORS`) or a YAML file in the style of a reality
+    #   (friction_scale, mass_scale, table_friction_scale, size_error_m, com_offset_m), from
+    #   which the planner draws param_variants model variants at its start; its Q samples (and
+    #   confirmation samples) go round them. "none" (or ""): the nominal model only (the
+    #   paper's). chosen: "centred" (friction and mass within a third either way) gained on
+    #   every cell of the evaluation and lost on none: push-high drops 5 against 7 of 600,
+    #   push-low 0 against 1 of 800, `lab` 98% against 94%, the worn cell 92% against 82% (those
+    #   two against the planner before its fallback); at 0.3-0.5 s more per episode
+    #   (docs/planner.md). (default centred)
+    # param_prior: centred
 
     # see param_prior (default 4)
     # param_variants: 4

@@ -152,13 +152,26 @@ class _Decider:
         """(the timed decision, its physics steps, the rollout calls it made)."""
         planner = make_planner(self.w.planner, self.world, self.cfg, self.w.b,
                                np.random.default_rng(seed), self.pool)
-        state = self.x0
-        if self.w.warm:
-            first = planner.decide(state)  # then decide again from one of its outcomes
-            state = first.samples[first.chosen, 0]
-        before, self.pool.calls = self.pool.steps_simulated, []
-        decision = planner.decide(state)
-        calls, self.pool.calls = self.pool.calls, None
+        # a prior's variant pools (param_prior) are the planner's own: their calls count
+        # too (replayed on the nominal model: the same shapes, the same work), and they
+        # are closed with it
+        variants = [] if planner.sample_pool is self.pool else planner.sample_pool.pools
+        pools = [self.pool, *variants]
+        try:
+            state = self.x0
+            if self.w.warm:
+                first = planner.decide(state)  # then decide again from one of its outcomes
+                state = first.samples[first.chosen, 0]
+            before = self.pool.steps_simulated
+            for pool in pools:
+                pool.calls = []
+            decision = planner.decide(state)
+            calls = [call for pool in pools for call in pool.calls or []]
+        finally:
+            for pool in pools:
+                pool.calls = None
+            for pool in variants:
+                pool.close()
         return decision, self.pool.steps_simulated - before, calls
 
 

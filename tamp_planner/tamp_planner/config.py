@@ -196,11 +196,16 @@ class PlannerConfig:
     #: paper's candidates only). Not tuned yet: 0.
     risk_recovery: int = 0
     #: Parameter uncertainty in the samples (beyond the paper, `tamp_planner.prior`): a
-    #: prior over the cell's model, a YAML file in the style of a reality (friction_scale,
-    #: mass_scale, table_friction_scale, size_error_m, com_offset_m), from which the planner
-    #: draws param_variants model variants at its start; its Q samples (and confirmation
-    #: samples) go round them. "": none, the nominal model only (the paper's).
-    param_prior: str = ""
+    #: prior over the cell's model, by name (`prior.PRIORS`) or a YAML file in the style of
+    #: a reality (friction_scale, mass_scale, table_friction_scale, size_error_m,
+    #: com_offset_m), from which the planner draws param_variants model variants at its
+    #: start; its Q samples (and confirmation samples) go round them. "none" (or ""): the
+    #: nominal model only (the paper's). chosen: "centred" (friction and mass within a third either
+    #: way) gained on every cell of the evaluation and lost on none: push-high drops 5
+    #: against 7 of 600, push-low 0 against 1 of 800, `lab` 98% against 94%, the worn cell
+    #: 92% against 82% (those two against the planner before its fallback); at 0.3-0.5 s
+    #: more per episode (docs/planner.md).
+    param_prior: str = "centred"
     param_variants: int = 4
     #: I_max, optimizer iterations (Alg. 3). chosen: enough to fix the straight line's aim.
     i_max: int = 6
@@ -291,6 +296,7 @@ class PlannerConfig:
             "i_max": self.i_max >= 0,
             "update": self.update in ("greedy", "mppi"),
             "risk_fallback_order": self.risk_fallback_order in ("speed", "value"),
+            "param_prior": isinstance(self.param_prior, str),
             "mppi_lambda": self.mppi_lambda > 0,
             "mpc_speed": self.mpc_speed > 0,
             "mpc_horizon": self.mpc_horizon >= 0,
@@ -314,6 +320,11 @@ class PlannerConfig:
                 f"dt={self.dt} must be a whole multiple of the physics timestep "
                 f"{self.physics.timestep}"
             )
+
+    @property
+    def prior(self) -> str | None:
+        """param_prior, or None where it names no prior ("none" or "": the paper's model)."""
+        return None if self.param_prior in ("", "none") else self.param_prior
 
     @property
     def steps_per_action(self) -> int:

@@ -67,8 +67,8 @@ class Planner:
         self._warm: np.ndarray | None = None
         #: where the Q samples run: the nominal pool, or variants drawn from a prior
         self.sample_pool: Rollouts | VariantRollouts = self.rollouts
-        if cfg.param_prior and self.samples_outcomes:
-            self.sample_pool = VariantRollouts(world, load_prior(cfg.param_prior),
+        if cfg.prior is not None and self.samples_outcomes:
+            self.sample_pool = VariantRollouts(world, load_prior(cfg.prior),
                                                cfg.param_variants, rng.spawn(1)[0],
                                                cfg.nthread, self.rollouts)
 

@@ -19,7 +19,8 @@ from tamp_planner.world import World
 def test_tampc_considers_fast_and_slow_and_uampc_only_slow(push_low_world: World,
                                                           cfg: PlannerConfig) -> None:
     x0 = push_low_world.get_state()
-    tampc = make_planner("tampc", push_low_world, cfg, 0.075, np.random.default_rng(0))
+    paper = cfg.replace(risk_unsafe_share=1.0, param_prior="none")  # Alg. 1 line 10 alone
+    tampc = make_planner("tampc", push_low_world, paper, 0.075, np.random.default_rng(0))
     d = tampc.decide(x0)
     assert d.candidates.lengths.tolist() == [1, 4, 6, 8, 10]
     assert d.samples.shape[:2] == (5, cfg.q_samples)
@@ -94,6 +95,7 @@ def test_a_fresh_sequence_rescues_mpc_from_a_warm_start_that_stalls_short_of_the
 def test_at_b0_the_planning_world_predicts_the_execution_world(cfg: PlannerConfig) -> None:
     scene = make_scene("push-high", 4)
     world = World(scene)
+    cfg = cfg.replace(param_prior="none")  # the model alone (a prior's variants differ)
     planner = make_planner("tampc", world, cfg, 0.0, np.random.default_rng(0))
     x0 = world.get_state()
     d = planner.decide(x0)
@@ -119,6 +121,7 @@ def test_successive_halving_spends_the_samples_on_the_candidates_in_contention(
     x0 = push_high_world.get_state()
     first = np.array([[0.0, v, 0.0, 0.0] for v in (0.05, 0.1, 0.2, 0.4, 0.8)])
     rest = np.array([3.0, 2.0, 1.0, 0.0, 0.0])  # the values beyond the first action
+    cfg = cfg.replace(param_prior="none")  # the nominal model's costs, as made up above
     plain = make_planner("tampc", push_high_world, cfg.replace(q_halving=False), 0.075,
                          np.random.default_rng(0))
     halving = make_planner("tampc", push_high_world, cfg.replace(q_halving=True), 0.075,
@@ -320,22 +323,30 @@ def test_risk_recovery_adds_candidates_only_in_the_margin() -> None:
 
 def test_at_b0_no_confirmation_samples_are_drawn(push_high_world: World,
                                                  cfg: PlannerConfig) -> None:
-    """Without noise every sample is the same outcome: the screen draws no confirmation
-    samples (they would repeat the Q samples' verdict), and still rejects a push whose
-    samples leave the safe zone."""
+    """Without noise and without a prior every sample is the same outcome: the screen
+    draws no confirmation samples (they would repeat the Q samples' verdict), and still
+    rejects a push whose samples leave the safe zone. With noise, or with a prior's
+    variants at b = 0, it draws them."""
     x0 = push_high_world.get_state()
     first = np.array([[0.0, 0.5, 0.0, 0.0], [0.0, 0.1, 0.0, 0.0]])
     samples = _samples_at(push_high_world, [[0.09] * 20, [0.0] * 20])
-    planner = make_planner("tampc", push_high_world, cfg.replace(risk_unsafe_share=0.0), 0.0,
+    cfg = cfg.replace(risk_unsafe_share=0.0)
+    planner = make_planner("tampc", push_high_world, cfg.replace(param_prior="none"), 0.0,
                            np.random.default_rng(0))
     s0 = planner.rollouts.steps_simulated
     assert planner.screen(x0, first, np.array([1.0, 2.0]), samples,
                           np.ones(2, dtype=bool)) == (1, 0.0)
     assert planner.rollouts.steps_simulated == s0
-    noisy = make_planner("tampc", push_high_world, cfg.replace(risk_unsafe_share=0.0), 0.075,
+    noisy = make_planner("tampc", push_high_world, cfg.replace(param_prior="none"), 0.075,
                          np.random.default_rng(0), planner.rollouts)
     noisy.screen(x0, first, np.array([1.0, 2.0]), samples, np.ones(2, dtype=bool))
-    assert planner.rollouts.steps_simulated > s0  # with noise, candidate 1 is confirmed
+    s1 = planner.rollouts.steps_simulated
+    assert s1 > s0  # with noise, candidate 1 is confirmed
+    varied = make_planner("tampc", push_high_world, cfg.replace(param_prior="centred"), 0.0,
+                          np.random.default_rng(0), planner.rollouts)
+    varied.screen(x0, first, np.array([1.0, 2.0]), samples, np.ones(2, dtype=bool))
+    assert planner.rollouts.steps_simulated > s1  # and with the prior's variants at b = 0
+    varied.sample_pool.close()
     planner.close()
 
 

@@ -62,6 +62,7 @@ def test_a_planner_with_a_prior_samples_its_variants_and_is_reproducible(
         tmp_path, "friction_scale: [0.5, 1.0]\nmass_scale: [1.0, 1.5]\n"), param_variants=2)
     x0 = push_high_world.get_state()
     runs = []
+    cfg = dataclasses.replace(cfg, param_prior="none")
     for c in (cfg, with_prior, with_prior):
         planner = make_planner("tampc", World(push_high_world.scene), c, 0.075,
                                np.random.default_rng(4))
@@ -83,7 +84,23 @@ def test_a_bad_prior_is_refused_when_the_planner_starts(push_high_world: World,
         dataclasses.replace(cfg, param_variants=0)
 
 
+def test_the_default_prior_is_the_named_centred_one_and_none_is_the_papers_model(
+        cfg: PlannerConfig) -> None:
+    assert cfg.param_prior == "centred" and cfg.prior == "centred"
+    assert dataclasses.replace(cfg, param_prior="none").prior is None
+    assert dataclasses.replace(cfg, param_prior="").prior is None
+    with pytest.raises(ValueError, match="param_prior"):
+        dataclasses.replace(cfg, param_prior=None)
+
+
 def test_the_named_centred_prior_is_the_committed_file() -> None:
     from_file = load_prior(str(Path(__file__).parents[2] / "results/risk/priors/centred.yaml"))
     assert dataclasses.replace(load_prior("centred"), name="") == \
         dataclasses.replace(from_file, name="")
+
+
+def test_mpc_samples_no_outcomes_and_builds_no_variants(push_high_world: World,
+                                                       cfg: PlannerConfig) -> None:
+    mpc = make_planner("mpc", push_high_world, cfg, 0.075, np.random.default_rng(0))
+    assert cfg.prior == "centred" and mpc.sample_pool is mpc.rollouts
+    mpc.close()
