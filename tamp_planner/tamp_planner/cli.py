@@ -2,9 +2,11 @@
 
     tamp scene --scenario push-high --seed 3        # print a generated scene as YAML
     tamp episode --scenario push-low --planner tampc --uncertainty medium --seed 1 [--json]
+                 [--time-limit S] [--time-limit-clock wall|work] [--work-rate R|BENCH.json]
     tamp sweep --scenarios push-low,push-high --planners tampc,uampc,mpc --levels medium \
                --scenes 10 --out runs/study    # resumable; prints a Markdown summary
                [--workers N | --ray local|auto|HOST:PORT [--ray-cpus N]] [--snapshots K]
+               [--time-limit-clock wall|work] [--work-rate R|BENCH.json]
     tamp plot DIR                                  # redraw success_rate.png, total_time.png
     tamp bench [--repeats R] [--tries T] [--json]  # decision times vs. the physics limit
     tamp report results/study [--plot]             # a kept study's tables, then adaptivity
@@ -16,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -28,6 +31,7 @@ from .scenarios import SCENARIOS, make_scene
 from .scene import Scene, SceneError, load_scene
 from .seeds import EVALUATION_FIRST
 from .task import config_of
+from .workclock import CLOCKS, WALL, WORK
 
 
 def _seed(text: str) -> int:
@@ -54,6 +58,33 @@ def _reality(text: str):
         return load_reality(text)
     except RealityError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _work_rate(text: str) -> float | Path:
+    """STEPS_PER_S (a finite number > 0) or an existing `tamp bench --json` file."""
+    try:
+        rate = float(text)
+    except ValueError:
+        if not Path(text).is_file():
+            raise argparse.ArgumentTypeError(
+                f"must be physics steps/s > 0 or a bench JSON file, got {text!r}") from None
+        return Path(text)
+    if not (math.isfinite(rate) and rate > 0):
+        raise argparse.ArgumentTypeError(f"must be physics steps/s > 0, got {text}")
+    return rate
+
+
+def _clock_flags(p: argparse.ArgumentParser, where: str) -> None:
+    """--time-limit-clock and --work-rate, for `episode` and `sweep`."""
+    p.add_argument("--time-limit-clock", choices=CLOCKS, default=None,
+                   help="what the time limit counts as planning: wall, the robot's "
+                        "wall-clock waits; work, each decision's physics steps at the work "
+                        "rate, which load cannot change (default: work where a rate is "
+                        f"known, {where}, else wall)")
+    p.add_argument("--work-rate", type=_work_rate, metavar="STEPS_PER_S|BENCH.json",
+                   help="the work clock's physics steps per second, or a `tamp bench "
+                        "--json` file that gives it for the planner, scenario and planning "
+                        "threads")
 
 
 def _setting(text: str) -> tuple[str, object]:
@@ -94,7 +125,9 @@ def _parser() -> argparse.ArgumentParser:
                          "(default), mild, lab or a YAML file; the planner is not told")
     ep.add_argument("--scene", metavar="FILE", help="a YAML scene instead of the generated one")
     ep.add_argument("--time-limit", type=float, default=TIME_LIMIT_S, metavar="S",
-                    help="fail with 'timeout' after S s of planning plus execution (default 180)")
+                    help="fail with 'timeout' after S s of planning plus execution (default "
+                         "180), planning on --time-limit-clock")
+    _clock_flags(ep, "by --work-rate")
     ep.add_argument("--set", type=_setting, action="append", default=[], metavar="NAME=VALUE",
                     help="a planner setting on top of the task's (repeatable): q_samples=10,"
                          " lookahead=false, physics.noise_period=0.1, ...")
@@ -134,6 +167,7 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--snapshots", type=int, default=0, metavar="K",
                     help="render the first K seeds of each task/planner/level run now to "
                          "DIR/snapshots/<task>-<planner>-<level>-<seed>/ (default 0)")
+    _clock_flags(sw, "by --work-rate or DIR/bench.json")
     ca = sub.add_parser("calibrate", help="fit the noise slope b of a cell from its recordings")
     ca.add_argument("mcap", nargs="+", metavar="RUN.mcap", help="bringup recordings")
     ca.add_argument("--scene", metavar="FILE",
@@ -236,6 +270,18 @@ def _sweep(args: argparse.Namespace) -> int:
     out = Path(args.out)
     jobs = study.grid(args.scenarios, args.planners, args.levels, args.scenes, args.first_seed,
                       args.realities, tuple(args.set))
+    threads = study.planning_threads(args.workers or 1, args.ray, args.ray_cpus)
+    try:
+        jobs, walled = study.with_clock(jobs, out, args.time_limit_clock, args.work_rate,
+                                        threads)
+    except (study.ClockError, ValueError, KeyError, OSError) as exc:
+        print(f"tamp: error: time limit clock: {exc}", file=sys.stderr)
+        return 2
+    if walled:
+        source = args.work_rate or out / "bench.json"
+        print(f"tamp: warning: no rate in {source} for {', '.join(walled)} at {threads} "
+              "thread(s): their time limit reads the wall clock (bench first, tamp bench "
+              "--json > DIR/bench.json, or give --work-rate)", file=sys.stderr)
     done = len(jobs) - len({j.key for j in jobs} - {records.key(r) for r in
                                                      records.load_results(out / "results.jsonl")})
     bar = tqdm(total=len(jobs), initial=done, unit="episode", dynamic_ncols=True)
@@ -336,11 +382,16 @@ def _summary(r: EpisodeResult) -> str:
     outcome = "SUCCESS" if r.success else f"FAILED ({r.failure})"
     speeds = ", ".join(f"{s:.2f}" for s in r.action_speeds)
     mean_dec = r.planning_time_s / max(1, r.n_actions)
+    work = ("" if r.work_total_s is None else
+            f"\n  on the work clock ({r.work_rate_steps_per_s:,.0f} steps/s): total "
+            f"{r.work_total_s:.2f} s = planning {r.work_total_s - r.execution_time_s:.2f} s "
+            f"+ execution")
     return (
         f"{r.scene}: {r.planner} at b={r.uncertainty_b:g}: {outcome}\n"
         f"  {r.n_actions} actions, speeds [{speeds}] m/s\n"
         f"  total {r.total_time_s:.2f} s = planning {r.planning_time_s:.2f} s "
-        f"+ execution {r.execution_time_s:.2f} s (mean decision {mean_dec:.3f} s)"
+        f"+ execution {r.execution_time_s:.2f} s (mean decision {mean_dec:.3f} s)" + work +
+        f"\n  time limit {r.time_limit_s:g} s on the {r.time_limit_clock} clock"
     )
 
 
@@ -381,9 +432,14 @@ def _episode(args: argparse.Namespace) -> int:
     except (ValueError, TypeError) as exc:
         print(f"tamp: error: --set: {exc}", file=sys.stderr)
         return 2
+    try:
+        clock, rate = _episode_clock(args, str(scene.meta.get("generator", args.scenario)), cfg)
+    except (ValueError, KeyError, OSError) as exc:
+        print(f"tamp: error: --work-rate: {exc}", file=sys.stderr)
+        return 2
     result = run_episode(scene, args.planner, args.uncertainty, args.seed, cfg,
                          time_limit_s=args.time_limit, on_action=on_action,
-                         reality=args.reality,
+                         reality=args.reality, time_limit_clock=clock, work_rate=rate,
                          on_step=(lambda x: frames.append((float(x[0]), x))) if args.video
                          else None)
     print(json.dumps(result.to_dict()) if args.json else _summary(result))
@@ -397,6 +453,27 @@ def _episode(args: argparse.Namespace) -> int:
         n = episode_video(scene, states, result, Path(args.video), [(0.0, start), *frames])
         print(f"video: {args.video} ({n} frames)", file=sys.stderr)
     return 0 if result.success else 1
+
+
+def _episode_clock(args: argparse.Namespace, scenario: str, cfg) -> tuple[str, float | None]:
+    """The episode's time limit clock and work rate (steps/s) from its flags: a bench file's
+    rate for the planner, scenario and planning threads. Raises ValueError (no rate where
+    one is needed, or a bench file without one) or KeyError (a bench file without its
+    fields)."""
+    import os
+
+    from .workclock import check, rate_for, rates_of
+
+    rate = args.work_rate
+    if isinstance(rate, Path):
+        threads = cfg.nthread or os.cpu_count() or 1
+        rate = rate_for(rates_of(rate, threads), args.planner, scenario)
+        if rate is None:
+            raise ValueError(f"{args.work_rate} has no rate for {args.planner} on {scenario} "
+                             f"at {threads} thread(s)")
+    clock = args.time_limit_clock or (WALL if rate is None else WORK)
+    check(clock, rate)
+    return clock, rate
 
 
 def _render(scene: Scene, states: list, result: EpisodeResult, out: Path) -> None:

@@ -11,7 +11,9 @@ clutter: held by the closed fingers after the scripted grasp) with every object 
 within the time limit; "dropped" = an object's centre left the table top or it fell;
 the task's final failure ("grasp_missed") = its final step did not hold; "timeout" =
 planning plus execution time reached the limit (180 s) first. A goal reached after the
-limit is a timeout.
+limit is a timeout. Planning counts on the limit's clock (`tamp_planner.workclock`): the
+robot's wall-clock waits (the default; over ROS always), or the decisions' physics steps
+at a reference rate, which load cannot change.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from .rollout import Rollouts, per_step
 from .scene import Scene
 from .streams import episode_streams
 from .task import Task, config_of
+from .workclock import WALL, WORK, check, work_wait
 from .world import NU, World
 
 REST_SPEED = 0.01  #: m/s; below this an object counts as at rest. chosen.
@@ -93,6 +96,17 @@ class EpisodeResult:
     #: the accuracy the task demands at its end (m, `Task.goal_size`: push, the goal's
     #: radius; clutter, the hand's tolerance on d_T); None in records older than it
     goal_size_m: float | None = None
+    #: the time limit (s; None in records older than it) and the clock it read
+    #: (`tamp_planner.workclock`): "wall", the robot's waits as measured (every record older
+    #: than the field), or "work", each decision's physics steps at work_rate_steps_per_s
+    time_limit_s: float | None = None
+    time_limit_clock: str = WALL
+    #: the work clock's rate (physics steps/s), where one was known (on either clock)
+    work_rate_steps_per_s: float | None = None
+    #: on the work clock: planning plus execution (s), and per decision its wait (s)
+    #: (`workclock.work_wait`); None and [] without a rate
+    work_total_s: float | None = None
+    decision_work_s: list[float] = field(default_factory=list)
 
     def to_dict(self) -> dict:
         """Plain dict for JSON."""
@@ -202,7 +216,11 @@ def final_verdict(world: World, obs: Observation) -> str:
 
 @dataclass
 class Progress:
-    """The running totals of an episode (s)."""
+    """The running totals of an episode (s). clock: the clock its time limit reads
+    (`clocked_s`); rate: the work clock's steps/s (None: no work totals, wall clock only)."""
+
+    clock: str = WALL
+    rate: float | None = None
 
     speeds: list[float] = field(default_factory=list)
     decisions: list[float] = field(default_factory=list)  #: the waits (s)
@@ -216,10 +234,21 @@ class Progress:
     sides: list[float | None] = field(default_factory=list)  #: per action, sideways (m)
     planning_s: float = 0.0
     execution_s: float = 0.0
+    work: list[float] = field(default_factory=list)  #: the waits on the work clock (s)
+    work_planning_s: float = 0.0
 
-    def add(self, decision: Decision) -> None:
-        """Count a decision annotated by `tamp_planner.lookahead`."""
+    def __post_init__(self) -> None:
+        check(self.clock, self.rate)
+
+    def add(self, decision: Decision, execution_s: float | None = None) -> None:
+        """Count a decision annotated by `tamp_planner.lookahead`, made after an action of
+        execution_s (s; None for the first)."""
         info = decision.info
+        if self.rate is not None:
+            wait = work_wait(info["steps"], info.get("prepared_steps", 0), execution_s or 0.0,
+                             self.rate)
+            self.work.append(wait)
+            self.work_planning_s += wait
         self.planning_s += info["wait_s"]
         self.decisions.append(info["wait_s"])
         self.compute.append(info["compute_s"])
@@ -241,6 +270,17 @@ class Progress:
     def total_s(self) -> float:
         """Planning plus execution (s)."""
         return self.planning_s + self.execution_s
+
+    @property
+    def work_total_s(self) -> float | None:
+        """Planning on the work clock plus execution (s); None without a rate."""
+        return None if self.rate is None else self.work_planning_s + self.execution_s
+
+    @property
+    def clocked_s(self) -> float:
+        """What the time limit is judged on (s): `total_s` on the wall clock, `work_total_s`
+        on the work clock."""
+        return self.work_planning_s + self.execution_s if self.clock == WORK else self.total_s
 
 
 @dataclass(frozen=True)
@@ -268,7 +308,7 @@ def _step(task: Task, world: World, cfg: PlannerConfig, execution: Execution,
     """Judge an observation; on 'ready' run the task's final step and judge again.
     Returns (outcome or None to carry on, the last observation)."""
     verdict = judge(world, obs)
-    if verdict != "dropped" and progress.total_s >= time_limit_s:
+    if verdict != "dropped" and progress.clocked_s >= time_limit_s:
         return "timeout", obs  # success counts only within the limit (Sec. 8.1)
     if verdict != "ready":
         return verdict, obs
@@ -277,7 +317,7 @@ def _step(task: Task, world: World, cfg: PlannerConfig, execution: Execution,
         progress.execution_s += execution.final_step(*final)
         obs = execution.observe()
     verdict = final_verdict(world, obs)
-    if verdict != "dropped" and progress.total_s >= time_limit_s:
+    if verdict != "dropped" and progress.clocked_s >= time_limit_s:
         return "timeout", obs  # the grasp too must end within the limit
     return verdict, obs
 
@@ -286,16 +326,20 @@ def run_loop(world: World, policy: Planner, execution: Execution, cfg: PlannerCo
              names: Names, time_limit_s: float = TIME_LIMIT_S,
              on_decision: Callable[[Decision, Observation, Progress], None] | None = None,
              on_action: Callable[[int, Decision, np.ndarray], None] | None = None,
+             time_limit_clock: str = WALL, work_rate: float | None = None,
              ) -> EpisodeResult:
     """The episode: observe, judge, decide, execute, until an outcome. Each next decision
     is prepared during the action before it and repaired on arrival (`Lookahead`).
 
     world: the planner's world (judging uses its geometry); on_decision(decision, obs,
     progress) runs after each decision, before its execution; on_action(i, decision,
-    state_after) after each executed action. Raises Interrupted if the execution stops.
+    state_after) after each executed action. time_limit_clock: the clock the limit reads,
+    "wall" or "work" (`tamp_planner.workclock`); work_rate: the work clock's physics steps/s
+    (needed for "work"; with "wall", only the record's work totals). Raises Interrupted if
+    the execution stops, ValueError for a bad clock or rate.
     """
     task = world.task
-    progress = Progress()
+    progress = Progress(clock=time_limit_clock, rate=work_rate)
     execution.begin()
     obs = execution.observe()
     executed_s: float | None = None  # the last action's time (s); None before the first
@@ -306,7 +350,7 @@ def run_loop(world: World, policy: Planner, execution: Execution, cfg: PlannerCo
                 break
             decision = (pipeline.first(obs.state) if executed_s is None
                         else pipeline.finish(obs.state, executed_s))
-            progress.add(decision)
+            progress.add(decision, executed_s)
             progress.measure(world, obs.state, decision.action)
             if on_decision is not None:
                 on_decision(decision, obs, progress)
@@ -333,7 +377,9 @@ def run_loop(world: World, policy: Planner, execution: Execution, cfg: PlannerCo
         prediction_errors_m=progress.errors, unsafe_shares=progress.shares,
         action_goal_distances_m=progress.distances, action_edge_margins_m=progress.margins,
         action_side_margins_m=progress.sides,
-        goal_size_m=task.goal_size(world),
+        goal_size_m=task.goal_size(world), time_limit_s=float(time_limit_s),
+        time_limit_clock=progress.clock, work_rate_steps_per_s=progress.rate,
+        work_total_s=progress.work_total_s, decision_work_s=progress.work,
     )
 
 
@@ -428,7 +474,9 @@ def run_episode(scene: Scene, planner: str, b: float, seed: int,
                 cfg: PlannerConfig | None = None, time_limit_s: float = TIME_LIMIT_S,
                 on_action: Callable[[int, Decision, np.ndarray], None] | None = None,
                 reality: Reality | None = None,
-                on_step: Callable[[np.ndarray], None] | None = None) -> EpisodeResult:
+                on_step: Callable[[np.ndarray], None] | None = None,
+                time_limit_clock: str = WALL, work_rate: float | None = None
+                ) -> EpisodeResult:
     """Run one closed-loop episode in this process and return its outcome.
 
     The planner's evaluation assumes uncertainty b; the execution world is the planner's
@@ -436,7 +484,10 @@ def run_episode(scene: Scene, planner: str, b: float, seed: int,
     `cell` stream; the planner is not told). The streams come from `episode_streams(seed)`.
     on_action(i, decision, state_after) is called after each executed action, on_step(state)
     with the execution world's states every Executor.STEP_REPORT_S (for a video).
+    time_limit_clock, work_rate: the clock the limit reads and the work clock's steps/s
+    (`run_loop`; ValueError if bad, before anything runs).
     """
+    check(time_limit_clock, work_rate)
     cfg = cfg or config_of(scene)
     streams = episode_streams(seed)
     reality = reality or Reality()
@@ -447,7 +498,8 @@ def run_episode(scene: Scene, planner: str, b: float, seed: int,
     names = Names.of(scene, planner, b, seed, reality.name)
     try:
         return run_loop(plan_world, agent, executor, cfg, names, time_limit_s,
-                        on_action=on_action)
+                        on_action=on_action, time_limit_clock=time_limit_clock,
+                        work_rate=work_rate)
     finally:
         agent.close()
         executor.close()

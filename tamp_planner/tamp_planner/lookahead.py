@@ -104,7 +104,8 @@ class Lookahead:
         steps0 = self.policy.rollouts.steps_simulated
         decision = self.policy.decide(state)
         return _annotate(decision, kind, None, decision.decision_time_s,
-                         decision.decision_time_s, self.policy.rollouts.steps_simulated - steps0)
+                         decision.decision_time_s, self.policy.rollouts.steps_simulated - steps0,
+                         0)
 
     def start(self, state: np.ndarray, action: np.ndarray,
               gate: threading.Event | None = None) -> None:
@@ -129,7 +130,8 @@ class Lookahead:
     def finish(self, observed: np.ndarray, execution_s: float) -> Decision:
         """The decision for the observed resting state (nstate,), repaired from the prepared
         one; execution_s: how long (s) the action and the settling took. Its info holds
-        repair, prediction_error_m, wait_s, compute_s and steps."""
+        repair, prediction_error_m, wait_s, compute_s, steps and prepared_steps (those of
+        them simulated before the observation: the preparation's)."""
         t0 = time.perf_counter()
         pending, self._pending = self._pending, None
         if pending is None:
@@ -155,13 +157,15 @@ class Lookahead:
         else:
             wait = max(0.0, prepared.compute_s - execution_s) + repair_s
         steps = prepared.steps + self.policy.rollouts.steps_simulated - steps0
-        return _annotate(decision, kind, error, wait, prepared.compute_s + repair_s, steps)
+        return _annotate(decision, kind, error, wait, prepared.compute_s + repair_s, steps,
+                         prepared.steps)
 
 
 def _annotate(decision: Decision, kind: str, error: float | None, wait_s: float, compute_s: float,
-              steps: int) -> Decision:
+              steps: int, prepared_steps: int) -> Decision:
     """The decision with its pipeline figures in info (and decision_time_s = compute_s)."""
     decision.decision_time_s = compute_s
     decision.info.update(repair=kind, prediction_error_m=error, wait_s=wait_s,
-                         compute_s=compute_s, steps=int(steps))
+                         compute_s=compute_s, steps=int(steps),
+                         prepared_steps=int(prepared_steps))
     return decision

@@ -18,8 +18,9 @@ from .episode import legacy
 class Record(TypedDict, total=False):
     """One line of a sweep's results.jsonl: an `EpisodeResult`'s fields (times in s,
     speeds in m/s, distances in m) and the sweep's own. Older records may lack the newer
-    keys (`reality`, `settings`, the per-decision and per-action lists, `goal_size_m`); `cell`
-    and `key` read them so, and `adaptivity` says where they are missing."""
+    keys (`reality`, `settings`, the per-decision and per-action lists, `goal_size_m`, the
+    time limit's clock and work totals); `cell` and `key` read them so, `adaptivity` says
+    where they are missing, and `report` names a clock only where records have one."""
 
     scenario: str  #: the scene generator (push-high, ...)
     planner: str  #: tampc, uampc or mpc
@@ -51,6 +52,13 @@ class Record(TypedDict, total=False):
     action_edge_margins_m: list[float | None]
     action_side_margins_m: list[float | None]
     goal_size_m: float | None  #: the task's goal radius (clutter: hand tolerance), m
+    #: the time limit (s) and the clock it read: "wall" (the robot's waits as measured; a
+    #: record without the field was judged on it) or "work" (`tamp_planner.workclock`)
+    time_limit_s: float
+    time_limit_clock: str
+    work_rate_steps_per_s: float | None  #: the work clock's rate (steps/s), if one was known
+    work_total_s: float | None  #: planning on the work clock plus execution (s)
+    decision_work_s: list[float]  #: per decision, its wait on the work clock (s)
     level: str  #: the uncertainty level's name (or a calibration file)
     scene_seed: int
     config_hash: str  #: `study.config_hash` of the planner's settings

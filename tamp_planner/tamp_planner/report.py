@@ -9,7 +9,8 @@ its results) is a sensitivity study: one row per setting.
 Wall-clock waits on a shared machine say how loaded it was. Beside them the report gives
 the wait the same work implies at the bench's unloaded throughput: each decision's wait
 scaled by (its physics steps / the bench's 1-thread steps per second) / its wall-clock
-compute, since the sweeps plan on one thread per episode.
+compute, since the sweeps plan on one thread per episode. Where records say which clock
+their time limit read (`tamp_planner.workclock`), a line names it with its timeouts.
 """
 
 from __future__ import annotations
@@ -23,10 +24,10 @@ import numpy as np
 
 from . import adaptivity, markdown
 from .records import Record, cell, parse_records
-from .scenarios import family
 from .stats import ci95, percent, wilson95
 from .study import plot as study_plot
 from .study import summarize
+from .workclock import WALL, WORK, bench_rates, implied_wait, rate_for
 
 #: a sensitivity study's own order of its settings (directory names, one a line); the
 #: settings it does not name come after, by name
@@ -53,41 +54,6 @@ def _has_results(d: Path) -> bool:
     return (d / "results.jsonl.gz").exists() or (d / "results.jsonl").exists()
 
 
-def bench_rates(d: Path) -> dict[str, float]:
-    """workload name -> 1-thread physics steps per second, from d/bench.json ({} if none)."""
-    path = d / "bench.json"
-    if not path.exists():
-        return {}
-    workloads = json.loads(path.read_text())["workloads"]
-    return {name: float(np.median(np.array(w["paired"]["steps"])
-                                  / np.array(w["paired"]["one_thread_s"])))
-            for name, w in workloads.items() if "paired" in w}
-
-
-def rate_for(rates: dict[str, float], planner: str, scenario: str) -> float | None:
-    """The bench throughput (steps/s) for a planner on a scenario: its own workload; else,
-    on a scenario of push-high's family (one object: the planner's batching sets the rate),
-    the same planner on push-high, then TAMPC on the scenario; else (clutter: its 6-10x
-    costlier steps set it) TAMPC on the scenario only. None if the bench has none."""
-    same = family(scenario) == family("push-high")
-    proxies = [f"{planner}/push-high/first"] if same else []
-    for name in (f"{planner}/{scenario}/first", *proxies, f"tampc/{scenario}/first"):
-        if name in rates:
-            return rates[name]
-    return None
-
-
-def implied_wait(record: Record, rate: float) -> float:
-    """The wait (s) of an episode at `rate` steps/s: each decision's wait scaled by its
-    steps / rate over its wall-clock compute."""
-    total = 0.0
-    for wait, compute, steps in zip(record["decision_times_s"], record["decision_compute_s"],
-                                    record["decision_steps"], strict=True):
-        if compute > 0:
-            total += wait * (steps / rate) / compute
-    return total
-
-
 LOAD_PERIOD_S = 30  #: s between load.txt samples (results/sweeplib.sh)
 
 
@@ -110,6 +76,37 @@ def load_line(d: Path) -> str:
     return (f"machine load while it ran ({minutes:.0f} min sampled): 1-min load average "
             f"{load.mean():.1f} (max {load.max():.1f}){cores}, CPU busy {busy.mean():.0f}%; "
             f"the sweep's own episodes count in it")
+
+
+CLOCK_KEYS = ("time_limit_s", "time_limit_clock", "work_rate_steps_per_s", "failure")
+
+
+def clock_line(records: list[Record]) -> str | None:
+    """Which clock the records' time limits were judged on, with the rate and the timeouts
+    of each; None where no record says (all older than the field: the wall clock, which
+    the docs' tables say in their text)."""
+    if not any("time_limit_clock" in r for r in records):
+        return None
+    groups: dict[str, list[Record]] = {}
+    for r in records:  # a record older than the field, among newer ones: the wall clock
+        groups.setdefault(r.get("time_limit_clock", WALL), []).append(r)
+    parts = []
+    for clock in (WORK, WALL):
+        rs = groups.get(clock, [])
+        if not rs:
+            continue
+        timeouts = sum(r.get("failure") == "timeout" for r in rs)
+        what = f"{len(rs)} episodes ({timeouts} timeout{'' if timeouts == 1 else 's'})"
+        if clock == WORK:
+            rates = sorted({r["work_rate_steps_per_s"] for r in rs})
+            span = f"{rates[0]:,.0f}" + (f"-{rates[-1]:,.0f}" if len(rates) > 1 else "")
+            parts.append(f"the work clock (each decision's physics steps at {span} steps/s) "
+                         f"in {what}")
+        else:
+            parts.append(f"the wall clock (the robot's waits as measured) in {what}")
+    limits = sorted({r["time_limit_s"] for r in records if r.get("time_limit_s") is not None})
+    limit = f" {'/'.join(f'{x:g}' for x in limits)} s" if limits else ""
+    return f"Time limit{limit}, judged on {' and '.join(parts)}."
 
 
 def _seed_range(records: list[Record]) -> str:
@@ -224,6 +221,7 @@ def sensitivity_rows(d: Path) -> list[dict]:
             t["times"].append(r["total_time_s"])
         settings = records[0].get("settings", {}) if records else {}
         rows.append({"name": p.name, "settings": settings, "scenarios": scenarios,
+                     "clocks": [{k: r[k] for k in CLOCK_KEYS if k in r} for r in records],
                      "planners": {r["planner"] for r in records},
                      "levels": {r["level"] for r in records},
                      "seeds": _seed_range(records) if records else "no seeds"})
@@ -324,18 +322,21 @@ def report(d: Path, level: str | None = None) -> str:
             records = [r for r in records if r["level"] == level]
         if not records:
             raise ReportError(f"{d}: no records" + (f" at level {level}" if level else ""))
-        return _header(d, records) + "\n\n" + study_table(records, bench_rates(d))
+        clock = clock_line(records)
+        return (_header(d, records) + (f"\n\n{clock}" if clock else "") + "\n\n"
+                + study_table(records, bench_rates(d)))
     rows = sensitivity_rows(d)
     if not rows:
         raise ReportError(f"{d}: no results.jsonl(.gz), here or in a setting directory")
     seeds = sorted({r["seeds"] for r in rows})
     commits = sorted({(p / "commit.txt").read_text().strip()[:7] for p in d.iterdir()
                       if (p / "commit.txt").exists()}) or ["?"]
+    clock = clock_line([c for r in rows for c in r["clocks"]])
     return (f"{len(rows)} settings, {_what(rows)}, {'; '.join(seeds)}, commit "
             f"{', '.join(commits)}; {load_line(d)}."
-            "\n\n" + sensitivity_table(rows))
+            + (f"\n\n{clock}" if clock else "") + "\n\n" + sensitivity_table(rows))
 
 
-__all__ = ["ReportError", "adaptivity_report", "adaptivity_table", "bench_rates",
+__all__ = ["ReportError", "adaptivity_report", "adaptivity_table", "bench_rates", "clock_line",
            "implied_wait", "load_records", "plot", "plot_sensitivity", "rate_for", "report",
            "sensitivity_rows", "sensitivity_table", "study_table"]

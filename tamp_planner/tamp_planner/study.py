@@ -7,6 +7,9 @@ summary as a Markdown table. Running the same command again skips finished episo
 Planning time is wall-clock time, so it depends on the cores each episode gets: by default
 one episode runs at a time on every core; `--workers N` runs N at once, each on
 cores/N threads, which is faster overall but inflates each episode's planning time.
+The time limit reads the work clock where DIR/bench.json gives the unloaded rate for the
+episode's planner, scenario and threads (`with_clock`, `tamp_planner.workclock`), so that
+load cannot change a verdict; else the wall clock.
 
 Backends: a local process pool (default), or Ray (`--ray ADDRESS`, the optional `ray`
 extra): every episode is a Ray task that asks for `ray_cpus` CPUs and plans on that many
@@ -27,7 +30,7 @@ import os
 import socket
 from collections.abc import Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -42,6 +45,7 @@ from .scenarios import make_scene
 from .seeds import kind
 from .stats import ci95, wilson95
 from .task import config_of
+from .workclock import BENCH_FILE, CLOCKS, WALL, WORK, check, rate_for, rates_of
 
 RAY_OBJECT_STORE_BYTES = 256 * 2**20  #: object store of a local Ray instance (bytes). chosen.
 
@@ -56,6 +60,10 @@ class Job:
     reality: str = "exact"  #: a preset name or a reality file
     #: planner settings on top of the task's ((flat name, value), ...), `tamp sweep --set`
     settings: tuple[tuple[str, object], ...] = ()
+    #: the clock the time limit reads and the work clock's steps/s (`with_clock`); not
+    #: part of the key: a resumed sweep does not rerun an episode for them
+    clock: str = WALL
+    work_rate: float | None = None
 
     @property
     def key(self) -> Key:
@@ -78,6 +86,54 @@ def grid(scenarios: Iterable[str], planners: Iterable[str], levels: Iterable[str
             for r in realities for s in range(first_seed, first_seed + scenes)]
 
 
+class ClockError(Exception):
+    """The work clock asked for where no rate is known."""
+
+
+def planning_threads(workers: int = 1, ray_address: str | None = None, ray_cpus: int = 1
+                     ) -> int:
+    """The threads each episode of `run_jobs` plans on."""
+    if ray_address is not None:
+        return ray_cpus
+    return max(1, (os.cpu_count() or 1) // max(1, workers))
+
+
+def with_clock(jobs: list[Job], out: Path, clock: str | None = None,
+               work_rate: float | Path | None = None, threads: int = 1
+               ) -> tuple[list[Job], list[str]]:
+    """The jobs with the clock their time limit reads and the work clock's rate.
+
+    work_rate: steps/s for every job, or a `tamp bench --json` file; None: out/bench.json.
+    From a file, each job's rate is its planner's and scenario's (`rate_for`) on `threads`
+    planning threads (`rates_of`). clock: "wall", "work", or None: work where a rate is
+    known, else wall. Returns (the jobs, the cells "planner on scenario" left on the wall
+    clock by clock None for want of a rate). Raises ClockError for clock "work" where a
+    job has no rate, ValueError for a bad clock or rate."""
+    if clock is not None and clock not in CLOCKS:
+        raise ValueError(f"time limit clock must be one of {', '.join(CLOCKS)}, got {clock!r}")
+    if isinstance(work_rate, (int, float)):
+        check(WORK, float(work_rate))
+        rates, source = {}, None
+    else:
+        source = Path(work_rate) if work_rate is not None else out / BENCH_FILE
+        rates = rates_of(source, threads)
+    placed, missing = [], []
+    for job in jobs:
+        rate = (float(work_rate) if source is None
+                else rate_for(rates, job.planner, job.scenario))
+        if rate is None:
+            what = f"{job.planner} on {job.scenario}"
+            if clock == WORK:
+                raise ClockError(f"no rate for {what} at {threads} thread(s) in {source}: "
+                                 "the work clock needs one (tamp bench --json, or "
+                                 "--work-rate STEPS_PER_S)")
+            if clock is None and what not in missing:
+                missing.append(what)
+        chosen = clock or (WALL if rate is None else WORK)
+        placed.append(replace(job, clock=chosen, work_rate=rate))
+    return placed, missing
+
+
 def run_job(job: Job, nthread: int | None = None,
             states: list[np.ndarray] | None = None) -> Record:
     """Run one episode on `nthread` planning threads; the record holds every
@@ -91,7 +147,8 @@ def run_job(job: Job, nthread: int | None = None,
             states.append(np.array(state))
 
     result = run_episode(scene, job.planner, parse_uncertainty(job.level), job.seed, cfg,
-                         on_action=on_action, reality=load_reality(job.reality))
+                         on_action=on_action, reality=load_reality(job.reality),
+                         time_limit_clock=job.clock, work_rate=job.work_rate)
     record = Record(**result.to_dict())
     record.update(level=job.level, scene_seed=job.seed, config_hash=config_hash(cfg),
                   reality=job.reality, seeds=kind(job.seed),
@@ -217,7 +274,7 @@ def run_jobs(jobs: list[Job], out: Path, workers: int = 1, ray_address: str | No
         return
     shots = snapshot_keys(jobs, snapshots)
     if ray_address is None:
-        nthread = max(1, (os.cpu_count() or 1) // max(1, workers))
+        nthread = planning_threads(workers)
         results = _local([(j, nthread, j.key in shots) for j in todo], workers)
     else:
         results = _ray([(j, ray_cpus, j.key in shots) for j in todo], ray_address, ray_cpus)
