@@ -109,8 +109,10 @@ tamp_planner:
     # risk_confirm_near_m: 0.0
 
     # The chance constraint counts a sample as unsafe this far (m) inside the safe zone already
-    #   (an object at the margin has no safe push left on a narrow table). Not tuned: 0.
-    #   (default 0.0)
+    #   (an object at the margin has no safe push left on a narrow table). 0: off. Not adopted:
+    #   0.01 kept 199 of 200 push-high tuning episodes at high against 197, but dropped 5 of 600
+    #   evaluation episodes at low to high, as 0 does (docs/planner.md, "A buffer inside the
+    #   safe zone"). (default 0.0)
     # risk_buffer_m: 0.0
 
     # Where no candidate meets the chance constraint: the constraint on dropping the object
