@@ -1,0 +1,27 @@
+#!/bin/bash
+# Issue 28, section 3: Fig. 8 and clutter at scale. push-changing, clutter and push-L x
+# TAMPC, UAMPC and MPC at medium, evaluation seeds 100000 and up, SCENES per cell (100 by
+# default; push-L, at about 3 min per episode, PUSH_L_SCENES, 100 by default, 60 at
+# least). results/fig8 holds the first 30 seeds of each cell on older code; these are the
+# final planner's. One directory per task, cheapest first, so that a partial sweep leaves
+# whole tasks behind. The time limit reads the work clock at the rates of bench.json
+# (`tamp bench` on the idle machine, before the sweep; push-changing and push-L take
+# push-high's rates, clutter its own). Resumable: rerun it and it goes on where it
+# stopped; results.jsonl.gz without commit.txt is a partial cell.
+# `tamp report results/fig8-scale/TASK` prints a task's table with its adaptivity.
+set -e
+cd "$(dirname "$0")/../.."
+. results/sweeplib.sh
+D=results/fig8-scale
+mkdir -p $D
+bench $D tampc/push-high/first,uampc/push-high/first,mpc/push-high/first,tampc/clutter/first
+start_load_log $D
+task() {  # task NAME SCENES
+  mkdir -p "$D/$1"
+  [ -f "$D/$1/bench.json" ] || cp $D/bench.json "$D/$1/bench.json"
+  cell "$D/$1" --scenarios "$1" --planners tampc,uampc,mpc --levels medium --scenes "$2" \
+    --first-seed 100000 --workers 2
+}
+task push-changing "${SCENES:-100}"
+task clutter "${SCENES:-100}"
+task push-L "${PUSH_L_SCENES:-100}"
