@@ -258,6 +258,15 @@ tamp_planner:
     #   seeds, docs/planner.md); 0 (off) until the study is re-run. (default 0)
     # lookahead_reevaluate_top: 0
 
+    # Prepare for the distribution, not for one point (issue 26): beside the decision from the
+    #   predicted resting state, decisions from K - 1 representative outcomes of the chosen
+    #   action's Q samples (`lookahead.representatives`: greedy k-medoids under the prediction
+    #   error), and the nearest of them repaired once the objects rest. Over ROS the preparation
+    #   stops at the observation, after the first decision; in-process all K are prepared, and
+    #   what outlasts the action is waited for. 1: the predicted state only (as before). Not
+    #   measured yet: 1. (default 1)
+    # lookahead_prepare: 1
+
     # w_e, edge cost weight. chosen: one sample outside the safe zone must outweigh several
     #   extra actions (k_act), so that risky fast pushes lose on narrow tables. (default 100.0)
     # weights.w_edge: 100.0

@@ -276,6 +276,14 @@ class PlannerConfig:
     #: tuned: 3 on push-high tuning seeds 0-29 (a re-evaluation 19-34% shorter, success as
     #: today's on evaluation seeds, docs/planner.md); 0 (off) until the study is re-run.
     lookahead_reevaluate_top: int = 0
+    #: Prepare for the distribution, not for one point (issue 26): beside the decision
+    #: from the predicted resting state, decisions from K - 1 representative outcomes of
+    #: the chosen action's Q samples (`lookahead.representatives`: greedy k-medoids under
+    #: the prediction error), and the nearest of them repaired once the objects rest.
+    #: Over ROS the preparation stops at the observation, after the first decision;
+    #: in-process all K are prepared, and what outlasts the action is waited for. 1: the
+    #: predicted state only (as before). Not measured yet: 1.
+    lookahead_prepare: int = 1
     weights: CostWeights = field(default_factory=CostWeights)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
 
@@ -306,6 +314,7 @@ class PlannerConfig:
             "max_linear_speed": self.max_linear_speed > 0,
             "lookahead_keep_m": self.lookahead_keep_m >= 0,
             "lookahead_replan_m": self.lookahead_replan_m >= self.lookahead_keep_m,
+            "lookahead_prepare": self.lookahead_prepare >= 1,
             "lookahead_reevaluate_top": self.lookahead_reevaluate_top >= 0,
             "physics.noise_reach": self.physics.noise_reach is None or self.physics.noise_reach > 0,
             "physics.timestep": self.physics.timestep > 0,

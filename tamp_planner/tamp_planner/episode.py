@@ -356,7 +356,8 @@ def run_loop(world: World, policy: Planner, execution: Execution, cfg: PlannerCo
                 on_decision(decision, obs, progress)
             if execution.streamed is not None:
                 execution.streamed.clear()
-            pipeline.start(obs.state, decision.action, execution.streamed)
+            pipeline.start(obs.state, decision.action, execution.streamed,
+                           decision.samples[decision.chosen] if len(decision.samples) else None)
             executed_s = execution.execute(decision.action)
             progress.execution_s += executed_s
             progress.speeds.append(decision.speed)

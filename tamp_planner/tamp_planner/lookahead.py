@@ -12,6 +12,10 @@ rather than restarts, by the prediction error e (`prediction_error`, m):
 * else: **re-planned**, a full decision from the observed state, warm-started with the
   prepared plan.
 
+With `lookahead_prepare` K > 1 it prepares for the distribution, not for one point:
+beside the predicted state, from K - 1 representative outcomes of the chosen action's Q
+samples (`representatives`), and repairs the one nearest the observation.
+
 The same pipeline serves every planner. What the robot waits for is charged honestly:
 over ROS (`Execution.realtime`) the preparation runs in a thread once the action's
 command has been streamed (`Execution.streamed`), during t_rest and the settling, and
@@ -38,26 +42,67 @@ KEPT, REEVALUATED, REPLANNED = "kept", "re-evaluated", "re-planned"
 FIRST, SCRATCH = "first", "scratch"
 
 
+def _poses(world: World, states: np.ndarray) -> np.ndarray:
+    """The planar poses (S, D + 1, 3: x, y, yaw) of the objects and the gripper in each of
+    the states (S, nstate)."""
+    return np.stack([np.vstack([world.object_poses(s), world.gripper_pose(s)[None, :3]])
+                     for s in np.atleast_2d(states)])
+
+
+def _errors(world: World, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """`prediction_error` between every pose set of a (A, D + 1, 3) and of b (B, D + 1, 3):
+    (A, B) m."""
+    dpos = np.linalg.norm(b[None, :, :, :2] - a[:, None, :, :2], axis=-1)
+    dyaw = np.abs(np.angle(np.exp(1j * (b[None, :, :, 2] - a[:, None, :, 2]))))
+    return (dpos + world.physics.noise_yaw_radius * dyaw).max(axis=-1)
+
+
 def prediction_error(world: World, predicted: np.ndarray, observed: np.ndarray) -> float:
     """How far (m) an observed resting state is from the predicted one: the largest, over
     the objects and the gripper, of the planar position error plus the yaw error at the
     noise's yaw radius (`PhysicsConfig.noise_yaw_radius`, the fingertips)."""
-    def poses(s: np.ndarray) -> np.ndarray:  # (D + 1, 3) x, y, yaw
-        return np.vstack([world.object_poses(s), world.gripper_pose(s)[None, :3]])
+    return float(_errors(world, _poses(world, predicted), _poses(world, observed))[0, 0])
 
-    p, o = poses(np.asarray(predicted)), poses(np.asarray(observed))
-    dyaw = np.abs(np.angle(np.exp(1j * (o[:, 2] - p[:, 2]))))
-    err = np.linalg.norm(o[:, :2] - p[:, :2], axis=1) + world.physics.noise_yaw_radius * dyaw
-    return float(err.max())
+
+def representatives(world: World, predicted: np.ndarray, outcomes: np.ndarray, k: int
+                    ) -> list[np.ndarray]:
+    """At most k states (nstate,) to prepare decisions from: the predicted resting state
+    first, then outcomes (Q, nstate) chosen greedily to minimise the summed prediction
+    error from every outcome to its nearest chosen state (greedy k-medoids). Fewer where
+    no further outcome would bring any outcome nearer (b = 0: identical outcomes)."""
+    outcomes = np.asarray(outcomes)
+    if k <= 1 or len(outcomes) == 0:
+        return [predicted]
+    points = np.vstack([np.asarray(predicted)[None], outcomes])
+    d = _errors(world, _poses(world, points), _poses(world, outcomes))  # (Q + 1, Q)
+    chosen, nearest = [0], d[0].copy()
+    while len(chosen) < k:
+        gains = np.maximum(nearest[None, :] - d, 0.0).sum(axis=1)
+        gains[chosen] = 0.0
+        best = int(np.argmax(gains))
+        if gains[best] <= 1e-9:
+            break
+        chosen.append(best)
+        nearest = np.minimum(nearest, d[best])
+    return [points[c] for c in chosen]
 
 
 @dataclass(frozen=True)
 class Prepared:
-    """A decision prepared from a predicted state (nstate,); compute_s (s) and steps (physics
-    steps) it took, the prediction included."""
+    """A decision prepared from a state (nstate,) the objects may rest in, and the warm
+    start (`Planner.warm`) it left for the decision after it."""
 
     predicted: np.ndarray
     decision: Decision
+    warm: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class Preparation:
+    """The decisions prepared during one action, the predicted state's first; compute_s
+    (s) and steps (physics steps) they took together, the prediction included."""
+
+    options: tuple[Prepared, ...]
     compute_s: float
     steps: int
 
@@ -79,11 +124,15 @@ class Lookahead:
                    cfg.lookahead)
 
     def __init__(self, policy: Planner, keep_m: float, replan_m: float,
-                 realtime: bool, enabled: bool = True) -> None:
+                 realtime: bool, enabled: bool = True, prepare: int | None = None) -> None:
         self.policy, self.keep_m, self.replan_m = policy, keep_m, replan_m
         self.realtime, self.enabled = realtime, enabled
+        #: how many decisions to prepare per action (`PlannerConfig.lookahead_prepare`)
+        self.prepare = policy.cfg.lookahead_prepare if prepare is None else int(prepare)
         self._pool = ThreadPoolExecutor(1, "lookahead") if realtime and enabled else None
-        self._pending: Future | tuple[np.ndarray, np.ndarray] | None = None
+        self._pending: Future | tuple | None = None
+        #: set once the observation has arrived: a preparation over real time stops there
+        self._arrived = threading.Event()
 
     def __enter__(self) -> Lookahead:
         return self
@@ -93,6 +142,7 @@ class Lookahead:
 
     def close(self) -> None:
         """Wait for a preparation still running (its result is dropped)."""
+        self._arrived.set()
         if isinstance(self._pending, Future):
             self._pending.exception()
         self._pending = None
@@ -108,30 +158,49 @@ class Lookahead:
                          0)
 
     def start(self, state: np.ndarray, action: np.ndarray,
-              gate: threading.Event | None = None) -> None:
+              gate: threading.Event | None = None, outcomes: np.ndarray | None = None
+              ) -> None:
         """Begin preparing the decision after `action` (NU,) runs from `state` (nstate,);
         over real time, once `gate` is set (the command has been streamed: planning beside
-        the stream held the GIL long enough to open a 350 ms gap in it)."""
+        the stream held the GIL long enough to open a 350 ms gap in it). outcomes: the
+        action's sampled resting states (Q, nstate), where more than one decision is
+        prepared (`representatives`)."""
+        outcomes = None if outcomes is None or self.prepare <= 1 else np.array(outcomes)
+        self._arrived.clear()
         if self._pool is not None:  # over real time, beside the action
-            self._pending = self._pool.submit(self._prepare, state, action, gate)
+            self._pending = self._pool.submit(self._prepare, state, action, gate, outcomes)
         else:  # in-process (or the pipeline off): at finish()
-            self._pending = (np.array(state), np.array(action))
+            self._pending = (np.array(state), np.array(action), None, outcomes)
 
     def _prepare(self, state: np.ndarray, action: np.ndarray,
-                 gate: threading.Event | None = None) -> Prepared:
+                 gate: threading.Event | None = None, outcomes: np.ndarray | None = None
+                 ) -> Preparation:
+        """The decisions from the predicted state and, with outcomes, from their
+        representatives; over real time the ones after the first only until the
+        observation arrives. Each starts from the same warm start."""
         if gate is not None:
             gate.wait()
-        t0, steps0 = time.perf_counter(), self.policy.rollouts.steps_simulated
-        predicted = self.policy.predict(state, action)
-        decision = self.policy.decide(predicted)
-        return Prepared(predicted, decision, time.perf_counter() - t0,
-                        self.policy.rollouts.steps_simulated - steps0)
+        policy = self.policy
+        t0, steps0 = time.perf_counter(), policy.rollouts.steps_simulated
+        predicted = policy.predict(state, action)
+        states = ([predicted] if outcomes is None else
+                  representatives(policy.world, predicted, outcomes, self.prepare))
+        warm, options = policy.warm, []
+        for s in states:
+            if options and self._arrived.is_set():
+                break
+            policy.warm = warm
+            options.append(Prepared(s, policy.decide(s), policy.warm))
+        return Preparation(tuple(options), time.perf_counter() - t0,
+                           policy.rollouts.steps_simulated - steps0)
 
     def finish(self, observed: np.ndarray, execution_s: float) -> Decision:
         """The decision for the observed resting state (nstate,), repaired from the prepared
         one; execution_s: how long (s) the action and the settling took. Its info holds
-        repair, prediction_error_m, wait_s, compute_s, steps and prepared_steps (those of
-        them simulated before the observation: the preparation's)."""
+        repair, prediction_error_m (to the nearest prepared state), wait_s, compute_s, steps,
+        prepared_steps (those of them simulated before the observation: the preparation's),
+        prepared (how many decisions were) and prepared_index (which was repaired; 0: the
+        predicted state's)."""
         t0 = time.perf_counter()
         pending, self._pending = self._pending, None
         if pending is None:
@@ -139,11 +208,18 @@ class Lookahead:
         if not self.enabled:
             return self.first(observed, SCRATCH)
         if isinstance(pending, Future):
-            prepared = pending.result()
+            self._arrived.set()  # the preparation beside the action stops here
+            preparation = pending.result()
         else:
-            prepared = self._prepare(*pending)
+            preparation = self._prepare(*pending)
         t1, steps0 = time.perf_counter(), self.policy.rollouts.steps_simulated
-        error = prediction_error(self.policy.world, prepared.predicted, observed)
+        world = self.policy.world
+        errors = _errors(world, _poses(world, np.array([p.predicted for p in
+                                                        preparation.options])),
+                         _poses(world, observed))[:, 0]
+        index = int(np.argmin(errors))
+        prepared, error = preparation.options[index], float(errors[index])
+        self.policy.warm = prepared.warm
         if error <= self.keep_m:
             kind, decision = KEPT, prepared.decision
         elif error <= self.replan_m:
@@ -155,10 +231,12 @@ class Lookahead:
         if self.realtime:
             wait = time.perf_counter() - t0
         else:
-            wait = max(0.0, prepared.compute_s - execution_s) + repair_s
-        steps = prepared.steps + self.policy.rollouts.steps_simulated - steps0
-        return _annotate(decision, kind, error, wait, prepared.compute_s + repair_s, steps,
-                         prepared.steps)
+            wait = max(0.0, preparation.compute_s - execution_s) + repair_s
+        steps = preparation.steps + self.policy.rollouts.steps_simulated - steps0
+        decision = _annotate(decision, kind, error, wait, preparation.compute_s + repair_s,
+                             steps, preparation.steps)
+        decision.info.update(prepared=len(preparation.options), prepared_index=index)
+        return decision
 
 
 def _annotate(decision: Decision, kind: str, error: float | None, wait_s: float, compute_s: float,

@@ -72,6 +72,16 @@ class Planner:
                                                cfg.param_variants, rng.spawn(1)[0],
                                                cfg.nthread, self.rollouts)
 
+    @property
+    def warm(self) -> np.ndarray | None:
+        """The warm start the next decision begins from: the rest (n, NU) of the last
+        chosen sequence (a copy), or None before the first decision."""
+        return None if self._warm is None else self._warm.copy()
+
+    @warm.setter
+    def warm(self, controls: np.ndarray | None) -> None:
+        self._warm = None if controls is None else np.array(controls, dtype=float)
+
     def close(self) -> None:
         """Release the rollout threads."""
         self.rollouts.close()

@@ -16,6 +16,7 @@ from tamp_planner.lookahead import (
     SCRATCH,
     Lookahead,
     prediction_error,
+    representatives,
 )
 from tamp_planner.planners import make_planner
 from tamp_planner.scenarios import make_scene
@@ -136,3 +137,74 @@ def test_a_pipeline_needs_a_start_before_a_finish(push_high_world, cfg) -> None:
     with Lookahead(planner, 0.0, 0.0, realtime=True) as pipe, pytest.raises(RuntimeError):
         pipe.finish(push_high_world.get_state(), 1.0)
     planner.close()
+
+
+def test_representatives_cover_the_outcomes_from_the_predicted_state_out(push_high_world
+                                                                         ) -> None:
+    w = push_high_world
+    x0 = w.get_state()
+    pose = w.object_poses(x0)[0]
+    near = [w.with_poses(x0, objects=[pose + [0.01, 0.0, 0.0]])] * 12
+    far = [w.with_poses(x0, objects=[pose + [-0.03, 0.02, 0.0]])] * 8
+    outcomes = np.array(near + far)
+    reps = representatives(w, x0, outcomes, 3)
+    assert np.array_equal(reps[0], x0)  # the predicted state first
+    assert len(reps) == 3
+    # one in each cluster: every outcome is then one of them
+    assert max(min(prediction_error(w, r, o) for r in reps) for o in outcomes) < 1e-9
+    # where the outcomes are all the prediction (b = 0), nothing more is worth preparing
+    assert len(representatives(w, x0, np.array([x0] * 20), 4)) == 1
+    assert len(representatives(w, x0, outcomes, 1)) == 1
+    assert len(representatives(w, x0, outcomes[:0], 3)) == 1
+
+
+def _prepared_for(planner, prepare: int, observed_index: int | None = None):
+    """A TAMPC decision from push-high's start, its next one prepared `prepare` times and
+    repaired at the sampled outcome farthest from the prediction (or observed_index)."""
+    w = planner.world
+    x0 = w.get_state()
+    first = planner.decide(x0)
+    outcomes = first.samples[first.chosen]
+    predicted = planner.predict(x0, first.action)
+    far = observed_index if observed_index is not None else int(np.argmax(
+        [prediction_error(w, predicted, o) for o in outcomes]))
+    pipe = Lookahead(planner, 0.002, 0.05, realtime=False, prepare=prepare)
+    pipe.start(x0, first.action, None, outcomes)
+    decision = pipe.finish(outcomes[far], 1.0)
+    pipe.close()
+    return decision, prediction_error(w, predicted, outcomes[far])
+
+
+def test_prepared_for_the_distribution_the_nearest_decision_is_repaired(push_high_world,
+                                                                        cfg) -> None:
+    def planner():
+        return make_planner("tampc", push_high_world, cfg.replace(nthread=1), 0.1,
+                            np.random.default_rng(3))
+
+    one = planner()
+    single, error_to_prediction = _prepared_for(one, 1)
+    one.close()
+    assert single.info["prepared"] == 1 and single.info["prepared_index"] == 0
+    assert single.info["prediction_error_m"] == pytest.approx(error_to_prediction)
+    four = planner()
+    several, error_same = _prepared_for(four, 4)
+    four.close()
+    assert error_same == pytest.approx(error_to_prediction)  # the same first decision
+    assert 2 <= several.info["prepared"] <= 4
+    # the farthest outcome is nearer one of the representatives than the prediction
+    assert several.info["prepared_index"] > 0
+    assert several.info["prediction_error_m"] < error_to_prediction
+    # every prepared decision's work is charged: more steps than one preparation's
+    assert several.info["prepared_steps"] > single.info["prepared_steps"]
+
+
+def test_over_real_time_preparation_stops_at_the_observation(push_high_world, cfg) -> None:
+    planner = make_planner("tampc", push_high_world, cfg.replace(nthread=1), 0.1,
+                           np.random.default_rng(3))
+    x0 = push_high_world.get_state()
+    first = planner.decide(x0)
+    with Lookahead(planner, 0.002, 0.05, realtime=True, prepare=4) as pipe:
+        pipe.start(x0, first.action, None, first.samples[first.chosen])
+        decision = pipe.finish(first.samples[first.chosen, 0], 0.0)  # arrives at once
+    planner.close()
+    assert decision.info["prepared"] == 1  # the prediction's decision only
