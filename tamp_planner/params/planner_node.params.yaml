@@ -267,6 +267,12 @@ tamp_planner:
     #   measured yet: 1. (default 1)
     # lookahead_prepare: 1
 
+    # Plan in a process of its own (`tamp_planner.remote`, issue 26): the planner's Python work
+    #   then holds no lock of the node's, so over ROS the next decision is prepared from the
+    #   start of the action, beside the command stream, rather than once its command has been
+    #   streamed. The decisions are the same. Not measured yet: False. (default false)
+    # planner_process: false
+
     # w_e, edge cost weight. chosen: one sample outside the safe zone must outweigh several
     #   extra actions (k_act), so that risky fast pushes lose on narrow tables. (default 100.0)
     # weights.w_edge: 100.0

@@ -284,6 +284,11 @@ class PlannerConfig:
     #: in-process all K are prepared, and what outlasts the action is waited for. 1: the
     #: predicted state only (as before). Not measured yet: 1.
     lookahead_prepare: int = 1
+    #: Plan in a process of its own (`tamp_planner.remote`, issue 26): the planner's
+    #: Python work then holds no lock of the node's, so over ROS the next decision is
+    #: prepared from the start of the action, beside the command stream, rather than once
+    #: its command has been streamed. The decisions are the same. Not measured yet: False.
+    planner_process: bool = False
     weights: CostWeights = field(default_factory=CostWeights)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
 

@@ -177,8 +177,10 @@ class Lookahead:
                  ) -> Preparation:
         """The decisions from the predicted state and, with outcomes, from their
         representatives; over real time the ones after the first only until the
-        observation arrives. Each starts from the same warm start."""
-        if gate is not None:
+        observation arrives. Each starts from the same warm start. A planner in a process
+        of its own (`PlannerConfig.planner_process`) holds no lock of the stream's: it
+        starts at once, not at the gate."""
+        if gate is not None and not self.policy.cfg.planner_process:
             gate.wait()
         policy = self.policy
         t0, steps0 = time.perf_counter(), policy.rollouts.steps_simulated

@@ -106,6 +106,19 @@ def test_full_episode_over_ros_succeeds_and_is_recorded(tmp_path: Path) -> None:
     assert {m.header.frame_id for m in last_scene.markers} == {interface.FRAME}
 
 
+def test_a_planner_in_a_process_of_its_own_runs_the_episode_over_ros(tmp_path: Path) -> None:
+    """planner_process=true: the node's planner runs in a child process
+    (`tamp_planner.remote`), which the node starts and stops with itself."""
+    done = subprocess.run(BRINGUP + ["--robot", "sim", "--scenario", "push-low", "--seed", "3",
+                                     "--param", "planner_process=true",
+                                     "--domain", bringup_domain(62), "--json"],
+                          capture_output=True, text=True, timeout=240, env=ros_env(62))
+    assert done.returncode == 0, done.stdout + done.stderr
+    summary = json.loads(done.stdout.strip().splitlines()[-1])
+    assert summary["success"] is True, summary
+    assert summary["n_actions"] >= 1 and min(summary["decision_steps"]) > 0
+
+
 def test_bringup_three_times_faster_than_real_time_is_whole_and_calibrates(
         tmp_path: Path) -> None:
     """At --real-time-factor 3 every node goes by the bridge's /clock: no command is

@@ -1,0 +1,54 @@
+"""A planner in a process of its own (`tamp_planner.remote`): the same decisions, and a
+child that fails or dies is an error at the caller."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from tamp_planner.episode import run_episode
+from tamp_planner.planners import make_planner
+from tamp_planner.remote import RemotePlanner
+from tamp_planner.scenarios import make_scene
+from tamp_planner.task import config_of
+
+
+def test_in_a_process_of_its_own_the_episode_makes_the_same_decisions() -> None:
+    scene = make_scene("push-high", 1)
+    cfg = config_of(scene, nthread=1)
+    here = run_episode(scene, "tampc", 0.075, 1, cfg)
+    there = run_episode(scene, "tampc", 0.075, 1, cfg.replace(planner_process=True))
+    assert here.n_actions >= 2
+    assert there.action_speeds == here.action_speeds
+    assert there.repairs == here.repairs  # kept ones too: the very decision comes back
+    assert there.decision_steps == here.decision_steps  # the child's steps are counted
+    assert there.prediction_errors_m == here.prediction_errors_m
+    assert there.success == here.success
+
+
+def test_a_failure_in_the_child_is_raised_at_the_caller(push_high_world, cfg) -> None:
+    x0 = push_high_world.get_state()
+    local = make_planner("mpc", push_high_world, cfg.replace(nthread=1), 0.0,
+                         np.random.default_rng(0))
+    with pytest.raises(Exception) as here:  # a state of the wrong size
+        local.decide(x0[:3])
+    local.close()
+    planner = make_planner("mpc", push_high_world, cfg.replace(nthread=1, planner_process=True),
+                           0.0, np.random.default_rng(0))
+    assert isinstance(planner, RemotePlanner)
+    try:
+        assert planner.warm is None
+        # the same error, raised here
+        with pytest.raises(here.type, match=re.escape(str(here.value))):
+            planner.decide(x0[:3])
+        decision = planner.decide(x0)  # the child goes on serving
+        assert planner.rollouts.steps_simulated > 0
+        assert planner.warm is not None and len(planner.warm) > 0
+        planner._process.kill()
+        planner._process.join(5.0)
+        with pytest.raises(RuntimeError, match="planning process"):
+            planner.predict(x0, decision.action)
+    finally:
+        planner.close()
