@@ -261,10 +261,11 @@ tamp_planner:
     # Prepare for the distribution, not for one point (issue 26): beside the decision from the
     #   predicted resting state, decisions from K - 1 representative outcomes of the chosen
     #   action's Q samples (`lookahead.representatives`: greedy k-medoids under the prediction
-    #   error), and the nearest of them repaired once the objects rest. Over ROS the preparation
-    #   stops at the observation, after the first decision; in-process all K are prepared, and
-    #   what outlasts the action is waited for. 1: the predicted state only (as before). Not
-    #   measured yet: 1. (default 1)
+    #   error), and the nearest of them repaired once the objects rest. Over ROS a further
+    #   decision is prepared only where one as long as the last fits before the action is
+    #   expected to end (as long as the last one took); in-process all K are, and what outlasts
+    #   the action is waited for. 1: the predicted state only (as before). Not measured yet: 1.
+    #   (default 1)
     # lookahead_prepare: 1
 
     # Plan in a process of its own (`tamp_planner.remote`, issue 26): the planner's Python work

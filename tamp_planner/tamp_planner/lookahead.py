@@ -133,6 +133,9 @@ class Lookahead:
         self._pending: Future | tuple | None = None
         #: set once the observation has arrived: a preparation over real time stops there
         self._arrived = threading.Event()
+        #: over real time: when (perf_counter s) the current action began, and how long
+        #: (s) the last one took, which the preparation's extra decisions must fit in
+        self._began, self._expected_s = 0.0, 0.0
 
     def __enter__(self) -> Lookahead:
         return self
@@ -167,6 +170,7 @@ class Lookahead:
         prepared (`representatives`)."""
         outcomes = None if outcomes is None or self.prepare <= 1 else np.array(outcomes)
         self._arrived.clear()
+        self._began = time.perf_counter()
         if self._pool is not None:  # over real time, beside the action
             self._pending = self._pool.submit(self._prepare, state, action, gate, outcomes)
         else:  # in-process (or the pipeline off): at finish()
@@ -176,8 +180,10 @@ class Lookahead:
                  gate: threading.Event | None = None, outcomes: np.ndarray | None = None
                  ) -> Preparation:
         """The decisions from the predicted state and, with outcomes, from their
-        representatives; over real time the ones after the first only until the
-        observation arrives. Each starts from the same warm start. A planner in a process
+        representatives; over real time the ones after the first only while another
+        decision as long as the last fits before the action is expected to end (as long as
+        the last action took) and the observation has not arrived. Each starts from the
+        same warm start. A planner in a process
         of its own (`PlannerConfig.planner_process`) holds no lock of the stream's: it
         starts at once, not at the gate."""
         if gate is not None and not self.policy.cfg.planner_process:
@@ -187,12 +193,16 @@ class Lookahead:
         predicted = policy.predict(state, action)
         states = ([predicted] if outcomes is None else
                   representatives(policy.world, predicted, outcomes, self.prepare))
-        warm, options = policy.warm, []
+        warm, options, last_s = policy.warm, [], 0.0
         for s in states:
-            if options and self._arrived.is_set():
+            if options and self.realtime and (
+                    self._arrived.is_set()
+                    or time.perf_counter() + last_s > self._began + self._expected_s):
                 break
+            t1 = time.perf_counter()
             policy.warm = warm
             options.append(Prepared(s, policy.decide(s), policy.warm))
+            last_s = time.perf_counter() - t1
         return Preparation(tuple(options), time.perf_counter() - t0,
                            policy.rollouts.steps_simulated - steps0)
 
@@ -214,6 +224,7 @@ class Lookahead:
             preparation = pending.result()
         else:
             preparation = self._prepare(*pending)
+        self._expected_s = execution_s
         t1, steps0 = time.perf_counter(), self.policy.rollouts.steps_simulated
         world = self.policy.world
         errors = _errors(world, _poses(world, np.array([p.predicted for p in

@@ -198,13 +198,21 @@ def test_prepared_for_the_distribution_the_nearest_decision_is_repaired(push_hig
     assert several.info["prepared_steps"] > single.info["prepared_steps"]
 
 
-def test_over_real_time_preparation_stops_at_the_observation(push_high_world, cfg) -> None:
+def test_over_real_time_only_the_decisions_that_fit_in_the_action_are_prepared(
+        push_high_world, cfg) -> None:
     planner = make_planner("tampc", push_high_world, cfg.replace(nthread=1), 0.1,
                            np.random.default_rng(3))
     x0 = push_high_world.get_state()
     first = planner.decide(x0)
     with Lookahead(planner, 0.002, 0.05, realtime=True, prepare=4) as pipe:
         pipe.start(x0, first.action, None, first.samples[first.chosen])
-        decision = pipe.finish(first.samples[first.chosen, 0], 0.0)  # arrives at once
+        # the first action: no action before it says how long one lasts
+        decision = pipe.finish(first.samples[first.chosen, 0], 60.0)
+        assert decision.info["prepared"] == 1  # the prediction's decision only
+        # after an action of 60 s, a second as long leaves time for all four
+        pipe.start(x0, first.action, None, first.samples[first.chosen])
+        while not pipe._pending.done():  # (the observation would stop it)
+            time.sleep(0.05)
+        again = pipe.finish(first.samples[first.chosen, 0], 60.0)
+        assert again.info["prepared"] == 4
     planner.close()
-    assert decision.info["prepared"] == 1  # the prediction's decision only

@@ -1,0 +1,36 @@
+#!/bin/bash
+# Issue 26 over ROS, the planner in a process of its own (planner_process=true) against
+# today: `make demo`'s bringup (push-high seed 1, TAMPC, sim bridge in real time), RUNS
+# times each (5 by default), alternating; one line per run in OUT (out.txt) with the total
+# and the execution (s), their ratio, and the largest gap (ms) between two commands on
+# /tamp/cmd_vel in the run's MCAP (by the planner's header stamps; `gaps.py`).
+# SETTINGS: the settings compared, each NAME or NAME:PARAM=VALUE,PARAM=VALUE (default
+# "today process:planner_process=true"). out.txt came from the default;
+#   OUT=out-prepare.txt SETTINGS="process-keep10mm:planner_process=true,lookahead_keep_m=0.01
+#     process-keep10mm-prepare4:planner_process=true,lookahead_keep_m=0.01,lookahead_prepare=4"
+# gave out-prepare.txt.
+set -e
+cd "$(dirname "$0")/../../.."
+export AMENT_PREFIX_PATH=$PWD/.venv ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+D=results/lookahead/process
+O=$D/${OUT:-out.txt}
+: > "$O"
+echo "load before: $(cut -d' ' -f1-3 /proc/loadavg) (1, 5, 15 min) on $(nproc) cores, $(git rev-parse --short HEAD)" >> "$O"
+tmp=$(mktemp -d)
+for i in $(seq "${RUNS:-5}"); do
+  for entry in ${SETTINGS:-today process:planner_process=true}; do
+    setting=${entry%%:*}
+    extra=()
+    if [ "$entry" != "$setting" ]; then
+      IFS=, read -ra params <<< "${entry#*:}"
+      for p in "${params[@]}"; do extra+=(--param "$p"); done
+    fi
+    rm -f "$tmp/run.mcap"
+    .venv/bin/python bringup_scripts/bringup.py --robot sim --scenario push-high --seed 1 \
+      --planner tampc --record "$tmp/run.mcap" --domain $((50 + i)) --json "${extra[@]}" \
+      2>/dev/null | tail -1 > "$tmp/summary.json" || true
+    echo "$setting: $(.venv/bin/python $D/gaps.py "$tmp/summary.json" "$tmp/run.mcap")" | tee -a "$O"
+  done
+done
+rm -rf "$tmp"
+echo "load after: $(cut -d' ' -f1-3 /proc/loadavg) (1, 5, 15 min)" >> "$O"
