@@ -264,14 +264,16 @@ tamp_planner:
     #   error), and the nearest of them repaired once the objects rest. Over ROS a further
     #   decision is prepared only where one as long as the last fits before the action is
     #   expected to end (as long as the last one took); in-process all K are, and what outlasts
-    #   the action is waited for. 1: the predicted state only (as before). Not measured yet: 1.
-    #   (default 1)
+    #   the action is waited for. 1: the predicted state only (as before). Measured and left
+    #   off: 1. K = 4 halved the prediction error (16 to 9 mm) but its decisions outlast the
+    #   action on 2 cores (docs/planner.md). (default 1)
     # lookahead_prepare: 1
 
     # Plan in a process of its own (`tamp_planner.remote`, issue 26): the planner's Python work
     #   then holds no lock of the node's, so over ROS the next decision is prepared from the
     #   start of the action, beside the command stream, rather than once its command has been
-    #   streamed. The decisions are the same. Not measured yet: False. (default false)
+    #   streamed. The decisions are the same. Left off: over ROS it gained 0.04 in `make demo`'s
+    #   total/execution (1.40 against 1.46, docs/planner.md). (default false)
     # planner_process: false
 
     # w_e, edge cost weight. chosen: one sample outside the safe zone must outweigh several

@@ -283,12 +283,14 @@ class PlannerConfig:
     #: Over ROS a further decision is prepared only where one as long as the last fits
     #: before the action is expected to end (as long as the last one took); in-process
     #: all K are, and what outlasts the action is waited for. 1: the predicted state only
-    #: (as before). Not measured yet: 1.
+    #: (as before). Measured and left off: 1. K = 4 halved the prediction error (16 to
+    #: 9 mm) but its decisions outlast the action on 2 cores (docs/planner.md).
     lookahead_prepare: int = 1
     #: Plan in a process of its own (`tamp_planner.remote`, issue 26): the planner's
     #: Python work then holds no lock of the node's, so over ROS the next decision is
     #: prepared from the start of the action, beside the command stream, rather than once
-    #: its command has been streamed. The decisions are the same. Not measured yet: False.
+    #: its command has been streamed. The decisions are the same. Left off: over ROS it
+    #: gained 0.04 in `make demo`'s total/execution (1.40 against 1.46, docs/planner.md).
     planner_process: bool = False
     weights: CostWeights = field(default_factory=CostWeights)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
