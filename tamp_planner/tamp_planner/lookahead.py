@@ -90,7 +90,8 @@ def representatives(world: World, predicted: np.ndarray, outcomes: np.ndarray, k
 @dataclass(frozen=True)
 class Prepared:
     """A decision prepared from a state (nstate,) the objects may rest in, and the warm
-    start (`Planner.warm`) it left for the decision after it."""
+    start (`Planner.warm`) it left for the decision after it (None where it was the only
+    one prepared: the planner holds it still)."""
 
     predicted: np.ndarray
     decision: Decision
@@ -183,9 +184,8 @@ class Lookahead:
         representatives; over real time the ones after the first only while another
         decision as long as the last fits before the action is expected to end (as long as
         the last action took) and the observation has not arrived. Each starts from the
-        same warm start. A planner in a process
-        of its own (`PlannerConfig.planner_process`) holds no lock of the stream's: it
-        starts at once, not at the gate."""
+        same warm start. A planner in a process of its own (`PlannerConfig.planner_process`)
+        holds no lock of the stream's: it starts at once, not at the gate."""
         if gate is not None and not self.policy.cfg.planner_process:
             gate.wait()
         policy = self.policy
@@ -193,6 +193,10 @@ class Lookahead:
         predicted = policy.predict(state, action)
         states = ([predicted] if outcomes is None else
                   representatives(policy.world, predicted, outcomes, self.prepare))
+        if len(states) == 1:  # the paper's pipeline: no warm start to set aside
+            return Preparation((Prepared(predicted, policy.decide(predicted)),),
+                               time.perf_counter() - t0,
+                               policy.rollouts.steps_simulated - steps0)
         warm, options, last_s = policy.warm, [], 0.0
         for s in states:
             if options and self.realtime and (
@@ -232,7 +236,8 @@ class Lookahead:
                          _poses(world, observed))[:, 0]
         index = int(np.argmin(errors))
         prepared, error = preparation.options[index], float(errors[index])
-        self.policy.warm = prepared.warm
+        if len(preparation.options) > 1:  # the warm start the chosen one's decide left
+            self.policy.warm = prepared.warm
         if error <= self.keep_m:
             kind, decision = KEPT, prepared.decision
         elif error <= self.replan_m:
