@@ -12,6 +12,7 @@
 # ceiling removed). Resumable: rerun it and it goes on where it stopped; a cell's
 # results.jsonl.gz without commit.txt is a partial one. The time limit reads the work
 # clock at the rates of bench.json (`tamp bench` on the idle machine, before the sweep).
+# `.venv/bin/python results/regime/plot.py` prints the map as a table and draws regime.png.
 set -e
 cd "$(dirname "$0")/../.."
 . results/sweeplib.sh

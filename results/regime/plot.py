@@ -1,0 +1,111 @@
+"""The regime map of issue 28, section 1: success against b, one line per planner and
+variant, from the cells of results/regime (`run.sh`). Prints the table (markdown) and
+writes regime.png beside it.
+
+    .venv/bin/python results/regime/plot.py [DIR]      # DIR: results/regime by default
+
+A variant is a cell's directory below DIR (tau/0.05-beyond, mpc/no-ceiling, ...); cells
+of one tau are drawn as one line per planner (tau/0.05 and tau/0.05-beyond together).
+Partial cells (results.jsonl.gz without commit.txt, or a results.jsonl being written)
+count as far as they go, and the table says how many episodes each point holds.
+"""
+
+from __future__ import annotations
+
+import gzip
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from tamp_planner.records import parse_records  # noqa: E402
+from tamp_planner.stats import percent, wilson95  # noqa: E402
+
+
+def _records(cell: Path) -> list[dict]:
+    """A cell's records: its results.jsonl where one is being written, else its gz."""
+    if (cell / "results.jsonl").exists():
+        return parse_records((cell / "results.jsonl").read_text())
+    if (cell / "results.jsonl.gz").exists():
+        return parse_records(gzip.decompress((cell / "results.jsonl.gz").read_bytes()).decode())
+    return []
+
+
+def _variant(cell: Path, root: Path) -> str:
+    """The line a cell's records belong to: its path below root, tau/T-beyond as tau/T."""
+    name = str(cell.relative_to(root))
+    return name.removesuffix("-beyond")
+
+
+def points(root: Path, scenario: str = "push-high"
+           ) -> dict[tuple[str, str], dict[float, list[bool]]]:
+    """(variant, planner) -> b -> the successes of its episodes on `scenario`."""
+    out: dict[tuple[str, str], dict[float, list[bool]]] = defaultdict(lambda: defaultdict(list))
+    cells = {p.parent for p in root.rglob("results.jsonl*")}
+    for cell in sorted(cells):
+        for r in _records(cell):
+            if r["scenario"] != scenario:
+                continue
+            out[(_variant(cell, root), r["planner"])][float(r["uncertainty_b"])].append(
+                bool(r["success"]))
+    return out
+
+
+def table(data: dict[tuple[str, str], dict[float, list[bool]]]) -> str:
+    """Success (%) with its 95% Wilson interval and episodes, per line and b."""
+    bs = sorted({b for line in data.values() for b in line})
+    rows = ["| variant | planner | " + " | ".join(f"b = {b:g}" for b in bs) + " |",
+            "|---|---|" + "---|" * len(bs)]
+    for (variant, planner), line in sorted(data.items()):
+        cells = []
+        for b in bs:
+            s = line.get(b, [])
+            if not s:
+                cells.append("–")
+                continue
+            lo, hi = wilson95(sum(s), len(s))
+            cells.append(f"{percent(sum(s), len(s))} [{100 * lo:.0f}, {100 * hi:.0f}] ({len(s)})")
+        rows.append(f"| {variant} | {planner} | " + " | ".join(cells) + " |")
+    return "\n".join(rows)
+
+
+def plot(data: dict[tuple[str, str], dict[float, list[bool]]], out: Path) -> None:
+    """Success against b, one line per (variant, planner), with 95% intervals."""
+    fig, ax = plt.subplots(figsize=(8, 5))
+    lines = sorted(data.items())
+    for i, ((variant, planner), line) in enumerate(lines):
+        bs = sorted(line)
+        shift = 0.0015 * (i - (len(lines) - 1) / 2)  # lines that coincide stay apart
+        rate = [sum(line[b]) / len(line[b]) for b in bs]
+        lo, hi = zip(*(wilson95(sum(line[b]), len(line[b])) for b in bs), strict=True)
+        ax.errorbar([b + shift for b in bs], [100 * r for r in rate],
+                    yerr=[[100 * (r - a) for r, a in zip(rate, lo, strict=True)],
+                          [100 * (c - r) for r, c in zip(rate, hi, strict=True)]],
+                    marker="o", capsize=3, label=f"{planner}, {variant}")
+    ax.set_xlabel("b (noise slope of the velocity, m/s per m/s; lines shifted apart)")
+    ax.set_ylabel("success (%), 95% interval")
+    ax.set_title("push-high: where does an uncertainty-blind planner fail?")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+
+
+def main(argv: list[str]) -> int:
+    root = Path(argv[0]) if argv else Path("results/regime")
+    data = points(root)
+    if not data:
+        print(f"no records under {root}", file=sys.stderr)
+        return 1
+    print(table(data))
+    plot(data, root / "regime.png")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
