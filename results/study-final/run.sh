@@ -18,7 +18,9 @@ PAPER=(--set risk_unsafe_share=1.0 --set risk_confirm_samples=0 --set param_prio
 mkdir -p $D/defaults $D/paper
 bench $D/defaults tampc/push-low/first,tampc/push-high/first,uampc/push-high/first,mpc/push-high/first
 [ -f $D/paper/bench.json ] || cp $D/defaults/bench.json $D/paper/bench.json
-start_load_log $D
 GRID=(--levels none,low,medium,high --scenes "$S" --first-seed 100000 --workers 2)
+start_load_log $D/defaults  # each cell's own load.txt, which its report reads
 cell $D/defaults --scenarios push-high,push-low --planners tampc,uampc,mpc "${GRID[@]}"
+kill $LOAD_LOG_PID 2>/dev/null || true
+start_load_log $D/paper
 cell $D/paper --scenarios push-high,push-low --planners tampc "${GRID[@]}" "${PAPER[@]}"
