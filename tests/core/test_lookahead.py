@@ -139,8 +139,8 @@ def test_a_pipeline_needs_a_start_before_a_finish(push_high_world, cfg) -> None:
     planner.close()
 
 
-def test_representatives_cover_the_outcomes_from_the_predicted_state_out(push_high_world
-                                                                         ) -> None:
+def test_representatives_are_the_prediction_then_one_per_cluster_of_outcomes(
+        push_high_world) -> None:
     w = push_high_world
     x0 = w.get_state()
     pose = w.object_poses(x0)[0]
