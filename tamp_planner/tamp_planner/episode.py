@@ -27,8 +27,9 @@ import numpy as np
 
 from .config import TIME_LIMIT_S, PlannerConfig
 from .lookahead import Lookahead
-from .planners import Decision, Planner, make_planner
+from .planners import Decision, Planner
 from .reality import Cell, Reality, draw
+from .remote import make_policy
 from .rollout import Rollouts, per_step
 from .scene import Scene
 from .streams import episode_streams
@@ -493,7 +494,7 @@ def run_episode(scene: Scene, planner: str, b: float, seed: int,
     streams = episode_streams(seed)
     reality = reality or Reality()
     plan_world = World(scene, cfg.physics)
-    agent = make_planner(planner, plan_world, cfg, b, streams.planner)
+    agent = make_policy(planner, plan_world, cfg, b, streams.planner)
     cell = draw(reality, scene, cfg.physics, b, streams.cell)
     executor = Executor(scene, cfg, b, streams.execution, cell, streams.sensing, on_step)
     names = Names.of(scene, planner, b, seed, reality.name)

@@ -410,15 +410,11 @@ def _row(opt: Optimized, i: int) -> Optimized:
 
 def make_planner(name: str, world: World, cfg: PlannerConfig, b: float,
                  rng: np.random.Generator, rollouts: Rollouts | None = None) -> Planner:
-    """Planner by name: tampc, uampc or mpc; with cfg.planner_process (and no rollouts
-    given) in a process of its own (`tamp_planner.remote.RemotePlanner`). Raises
-    ValueError for an unknown name."""
+    """Planner by name: tampc, uampc or mpc, in this process (`remote.make_policy` heeds
+    cfg.planner_process). Raises ValueError for an unknown name."""
     classes = {"tampc": TAMPC, "uampc": UAMPC, "mpc": MPC}
     if name not in classes:
         raise ValueError(f"unknown planner {name!r}; known: {', '.join(PLANNERS)}")
-    if cfg.planner_process and rollouts is None:
-        from .remote import RemotePlanner  # (it builds its planner with this function)
-        return RemotePlanner(name, world, cfg, b, rng)  # type: ignore[return-value]
     return classes[name](world, cfg, b, rng, rollouts)
 
 

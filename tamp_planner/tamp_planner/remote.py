@@ -22,7 +22,7 @@ from multiprocessing.connection import Connection
 import numpy as np
 
 from .config import PlannerConfig
-from .planners import Decision, make_planner
+from .planners import PLANNERS, Decision, Planner, make_planner
 from .scene import Scene
 from .world import World
 
@@ -146,4 +146,15 @@ class RemotePlanner:
         self._conn.close()
 
 
-__all__ = ["RemotePlanner"]
+def make_policy(name: str, world: World, cfg: PlannerConfig, b: float,
+                rng: np.random.Generator) -> Planner | RemotePlanner:
+    """`planners.make_planner`, in a process of its own where cfg.planner_process says so
+    (what an episode and the planner node call)."""
+    if cfg.planner_process:
+        if name not in PLANNERS:  # the same error as in-process, before a child starts
+            raise ValueError(f"unknown planner {name!r}; known: {', '.join(PLANNERS)}")
+        return RemotePlanner(name, world, cfg, b, rng)
+    return make_planner(name, world, cfg, b, rng)
+
+
+__all__ = ["RemotePlanner", "make_policy"]

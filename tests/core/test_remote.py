@@ -10,7 +10,7 @@ import pytest
 
 from tamp_planner.episode import run_episode
 from tamp_planner.planners import make_planner
-from tamp_planner.remote import RemotePlanner
+from tamp_planner.remote import RemotePlanner, make_policy
 from tamp_planner.scenarios import make_scene
 from tamp_planner.task import config_of
 
@@ -35,8 +35,8 @@ def test_a_failure_in_the_child_is_raised_at_the_caller(push_high_world, cfg) ->
     with pytest.raises(Exception) as here:  # a state of the wrong size
         local.decide(x0[:3])
     local.close()
-    planner = make_planner("mpc", push_high_world, cfg.replace(nthread=1, planner_process=True),
-                           0.0, np.random.default_rng(0))
+    planner = make_policy("mpc", push_high_world, cfg.replace(nthread=1, planner_process=True),
+                          0.0, np.random.default_rng(0))
     assert isinstance(planner, RemotePlanner)
     try:
         assert planner.warm is None

@@ -48,7 +48,8 @@ from visualization_msgs.msg import MarkerArray
 from ..config import PlannerConfig
 from ..episode import EpisodeResult, Interrupted, Names, Observation, Progress, run_loop
 from ..observer import Observer, Sample
-from ..planners import Decision, make_planner
+from ..planners import Decision
+from ..remote import make_policy
 from ..scene import Scene
 from ..streams import episode_streams
 from ..world import NU, World
@@ -76,8 +77,8 @@ class PlannerNode(Node):
         self.scene: Scene = p.scene
         self.cfg: PlannerConfig = p.config
         self.world = World(self.scene, self.cfg.physics)
-        self.planner = make_planner(p.planner, self.world, self.cfg, p.uncertainty,
-                                    episode_streams(p.seed).planner)
+        self.planner = make_policy(p.planner, self.world, self.cfg, p.uncertainty,
+                                   episode_streams(p.seed).planner)
         self.observer = Observer([o.name for o in self.scene.objects] + [TOOL])
         self._finger = self.scene.gripper.opening
         self._cmd = np.zeros(NU)
