@@ -45,7 +45,7 @@ def _loaded(monkeypatch: pytest.MonkeyPatch, busy_s: float) -> None:
     clock = VirtualTime()
     monkeypatch.setattr(lookahead, "time", clock)
     monkeypatch.setattr(planners, "time", clock)
-    make = episode.make_planner
+    make = episode.make_policy
 
     def slow_planner(*args, **kwargs):
         planner = make(*args, **kwargs)
@@ -58,7 +58,7 @@ def _loaded(monkeypatch: pytest.MonkeyPatch, busy_s: float) -> None:
         planner._decide = busy
         return planner
 
-    monkeypatch.setattr(episode, "make_planner", slow_planner)
+    monkeypatch.setattr(episode, "make_policy", slow_planner)
 
 
 def _mpc(**kw) -> EpisodeResult:
