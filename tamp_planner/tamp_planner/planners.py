@@ -412,10 +412,15 @@ def make_planner(name: str, world: World, cfg: PlannerConfig, b: float,
                  rng: np.random.Generator, rollouts: Rollouts | None = None) -> Planner:
     """Planner by name: tampc, uampc or mpc, in this process (`remote.make_policy` heeds
     cfg.planner_process). Raises ValueError for an unknown name."""
+    check_name(name)
     classes = {"tampc": TAMPC, "uampc": UAMPC, "mpc": MPC}
-    if name not in classes:
-        raise ValueError(f"unknown planner {name!r}; known: {', '.join(PLANNERS)}")
     return classes[name](world, cfg, b, rng, rollouts)
+
+
+def check_name(name: str) -> None:
+    """Raise ValueError naming the known planners unless `name` is one of them."""
+    if name not in PLANNERS:
+        raise ValueError(f"unknown planner {name!r}; known: {', '.join(PLANNERS)}")
 
 
 __all__ = ["Decision", "MPC", "NU", "PLANNERS", "TAMPC", "UAMPC", "make_planner"]

@@ -22,7 +22,7 @@ from multiprocessing.connection import Connection
 import numpy as np
 
 from .config import PlannerConfig
-from .planners import PLANNERS, Decision, Planner, make_planner
+from .planners import Decision, Planner, check_name, make_planner
 from .scene import Scene
 from .world import World
 
@@ -151,8 +151,7 @@ def make_policy(name: str, world: World, cfg: PlannerConfig, b: float,
     """`planners.make_planner`, in a process of its own where cfg.planner_process says so
     (what an episode and the planner node call)."""
     if cfg.planner_process:
-        if name not in PLANNERS:  # the same error as in-process, before a child starts
-            raise ValueError(f"unknown planner {name!r}; known: {', '.join(PLANNERS)}")
+        check_name(name)  # the same error as in-process, before a child starts
         return RemotePlanner(name, world, cfg, b, rng)
     return make_planner(name, world, cfg, b, rng)
 
