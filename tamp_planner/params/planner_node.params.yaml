@@ -269,6 +269,16 @@ tamp_planner:
     #   action on 2 cores (docs/planner.md). (default 1)
     # lookahead_prepare: 1
 
+    # Repair at rest (issue 26): observe the objects as soon as they all rest after the push,
+    #   within t_rest, and repair the prepared decision from that observation during what is
+    #   left of t_rest, not once t_rest is over. Where they move again before t_rest ends (over
+    #   ROS), the repair is made again from the last observation. False: the observation at
+    #   t_rest's end, as before. chosen: in-process, objects rest within 0.16 s of the push's
+    #   end (median 0.03-0.05 s on push-high, push-changing and clutter,
+    #   `results/lookahead/rest`), so about 0.3 s of each t_rest is free for the repair.
+    #   (default false)
+    # lookahead_at_rest: false
+
     # Plan in a process of its own (`tamp_planner.remote`, issue 26): the planner's Python work
     #   then holds no lock of the node's, so over ROS the next decision is prepared from the
     #   start of the action, beside the command stream, rather than once its command has been

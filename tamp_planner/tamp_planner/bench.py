@@ -12,11 +12,13 @@ simulated and the steps per second it achieved. Alongside, on the same model:
   1 thread      the same decision (same seed, so the same work) on one thread;
   serial loop   a Python `mj_step` loop over a sample of the decision's rows (the naive way).
 
-An episode workload (`episode/<planner>/<scenario>`) runs a whole in-process episode twice,
-with the next decision prepared during each action (`tamp_planner.lookahead`) and with
-every decision made from scratch: how much of its total time the robot waits for the
-planner (planning_time_s / total_time_s), the planning work, and the physics steps per
-decision. Those waits are wall-clock: they say how loaded the machine was.
+An episode workload (`episode/<planner>/<scenario>`) runs a whole in-process episode three
+times (`EPISODE_MODES`): with the next decision prepared during each action
+(`tamp_planner.lookahead`) and repaired from the observation at rest, the same repaired at
+t_rest's end, and every decision made from scratch: how much of its total time the robot
+waits for the planner (planning_time_s / total_time_s), the planning work, the physics
+steps per decision and the share of the decisions kept, re-evaluated and re-planned.
+Those waits are wall-clock: they say how loaded the machine was.
 
 The measurements are paired. Repeat r decides from seed r: `tries` times in turn, it
 times the decision on every core, replays its calls bare and times the 1-thread
@@ -95,16 +97,21 @@ EPISODE_WORKLOADS = (EpisodeWorkload("tampc", "push-high"),
                      EpisodeWorkload("tampc", "clutter"))
 
 
+#: an episode workload's modes: the pipeline repairing at rest, at t_rest's end, and off
+EPISODE_MODES = {"at-rest": {"lookahead_at_rest": True},
+                 "at-end": {"lookahead_at_rest": False}, "scratch": {"lookahead": False}}
+
+
 def run_episode_workload(w: EpisodeWorkload) -> dict:
-    """{"lookahead": figures, "scratch": figures} of one episode workload, each with
-    success, n_actions, total/planning/compute times (s), the waiting fraction and the
-    median physics steps per decision."""
+    """{mode: figures} of one episode workload (`EPISODE_MODES`), each with success,
+    n_actions, total/planning/compute times (s), the waiting fraction, the median physics
+    steps per decision and how many decisions were of each repair."""
     from .episode import run_episode
 
     out = {}
-    for mode, on in (("lookahead", True), ("scratch", False)):
+    for mode, settings in EPISODE_MODES.items():
         scene = make_scene(w.scenario, w.seed)
-        cfg = config_of(scene, nthread=os.cpu_count() or 1, lookahead=on)
+        cfg = config_of(scene, nthread=os.cpu_count() or 1, **settings)
         r = run_episode(scene, w.planner, w.b, w.seed, cfg)
         out[mode] = {
             "success": r.success, "n_actions": r.n_actions, "total_time_s": r.total_time_s,
@@ -296,9 +303,17 @@ def table(result: dict) -> str:
     if result.get("episodes"):
         out += "\n\n" + markdown.table(
             ["episode", "mode", "success", "actions", "total (s)", "robot waits (s)", "waiting",
-             "planning work (s)", "steps/decision"],
+             "planning work (s)", "steps/decision", "repairs"],
             ([name, mode, f"{r['success']}", f"{r['n_actions']}", f"{r['total_time_s']:.2f}",
               f"{r['planning_time_s']:.2f}", f"{100 * r['waiting_fraction']:.0f}%",
-              f"{r['planning_compute_s']:.2f}", f"{r['steps_per_decision']:,.0f}"]
+              f"{r['planning_compute_s']:.2f}", f"{r['steps_per_decision']:,.0f}",
+              _repairs(r["repairs"])]
              for name, modes in result["episodes"].items() for mode, r in modes.items()))
     return out
+
+
+def _repairs(counts: dict[str, int]) -> str:
+    """The decisions after the first by repair, as shares: "kept 40%, re-evaluated 60%"."""
+    later = {k: n for k, n in counts.items() if k != "first"}
+    total = sum(later.values())
+    return ", ".join(f"{k} {100 * n / total:.0f}%" for k, n in later.items()) if total else "–"

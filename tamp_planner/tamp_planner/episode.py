@@ -40,6 +40,8 @@ from .world import NU, World
 REST_SPEED = 0.01  #: m/s; below this an object counts as at rest. chosen.
 MAX_SETTLE_S = 1.0  #: extra settling allowed after t_rest before deciding anyway (s). chosen.
 FALL_DEPTH = 0.02  #: an object this far (m) below its resting height has fallen. chosen.
+#: `Execution.on_rest`: (the observed resting state (nstate,) or None, s since the action began)
+RestCallback = Callable[[np.ndarray | None, float], None]
 
 
 def legacy(record: dict) -> dict:
@@ -108,6 +110,13 @@ class EpisodeResult:
     #: (`workclock.work_wait`); None and [] without a rate
     work_total_s: float | None = None
     decision_work_s: list[float] = field(default_factory=list)
+    #: per decision, when (s since the action before it began) the observation it was
+    #: repaired from came at rest (`lookahead_at_rest`); None at t_rest's end or the first
+    decision_rest_s: list[float | None] = field(default_factory=list)
+    #: per decision, the physics steps of it simulated during the action before it (the
+    #: preparation's; 0 for a decision from scratch): with decision_steps and
+    #: decision_rest_s, its work-clock wait at any rate (`workclock.work_wait`)
+    decision_prepared_steps: list[int] = field(default_factory=list)
 
     def to_dict(self) -> dict:
         """Plain dict for JSON."""
@@ -145,6 +154,11 @@ class Execution(Protocol):
     #: over real time: set once an action's command has been streamed (the preparation of
     #: the next decision waits for it); None in-process
     streamed: threading.Event | None
+    #: set by the episode loop where the planner repairs at rest (`lookahead_at_rest`):
+    #: during an action's settling, called with the observed state (nstate,) and the time
+    #: (s) since the action began once every object rests before t_rest is over, and with
+    #: (None, s) where they move again before it is (`Lookahead.rested`); None: not called
+    on_rest: RestCallback | None
 
     def execute(self, action: np.ndarray) -> float:
         """Run one action (NU,) for dt, then let things settle; returns the time (s)."""
@@ -194,6 +208,16 @@ def at_rest(world: World, state: np.ndarray) -> bool:
     return bool(np.all(world.object_speeds(state) < REST_SPEED))
 
 
+def rest_from(world: World, states: np.ndarray) -> int | None:
+    """The first index of states (T, nstate) from which every state is `at_rest`; None
+    where the last is not."""
+    resting = [at_rest(world, s) for s in states]
+    if not resting or not resting[-1]:
+        return None
+    moving = [i for i, r in enumerate(resting) if not r]
+    return moving[-1] + 1 if moving else 0
+
+
 def ready(world: World, state: np.ndarray) -> bool:
     """The task's target is in place (done, or ready for its final step), all at rest."""
     return world.task.in_place(world, state) and at_rest(world, state)
@@ -236,6 +260,8 @@ class Progress:
     planning_s: float = 0.0
     execution_s: float = 0.0
     work: list[float] = field(default_factory=list)  #: the waits on the work clock (s)
+    rests: list[float | None] = field(default_factory=list)  #: `EpisodeResult.decision_rest_s`
+    prepared: list[int] = field(default_factory=list)  #: `.decision_prepared_steps`
     work_planning_s: float = 0.0
 
     def __post_init__(self) -> None:
@@ -247,7 +273,7 @@ class Progress:
         info = decision.info
         if self.rate is not None:
             wait = work_wait(info["steps"], info.get("prepared_steps", 0), execution_s or 0.0,
-                             self.rate)
+                             self.rate, info.get("rest_s"))
             self.work.append(wait)
             self.work_planning_s += wait
         self.planning_s += info["wait_s"]
@@ -255,6 +281,8 @@ class Progress:
         self.compute.append(info["compute_s"])
         self.steps.append(info["steps"])
         self.repairs.append(info["repair"])
+        self.rests.append(info.get("rest_s"))
+        self.prepared.append(int(info.get("prepared_steps", 0)))
         error = info["prediction_error_m"]
         self.errors.append(None if error is None else round(error, 5))
         share = info.get("unsafe_share")
@@ -345,6 +373,8 @@ def run_loop(world: World, policy: Planner, execution: Execution, cfg: PlannerCo
     obs = execution.observe()
     executed_s: float | None = None  # the last action's time (s); None before the first
     with Lookahead.of(policy, execution.realtime) as pipeline:
+        if pipeline.enabled and pipeline.at_rest:
+            execution.on_rest = pipeline.rested
         while True:
             outcome, obs = _step(task, world, cfg, execution, obs, progress, time_limit_s)
             if outcome is not None:
@@ -382,6 +412,7 @@ def run_loop(world: World, policy: Planner, execution: Execution, cfg: PlannerCo
         goal_size_m=task.goal_size(world), time_limit_s=float(time_limit_s),
         time_limit_clock=progress.clock, work_rate_steps_per_s=progress.rate,
         work_total_s=progress.work_total_s, decision_work_s=progress.work,
+        decision_rest_s=progress.rests, decision_prepared_steps=progress.prepared,
     )
 
 
@@ -397,6 +428,7 @@ class Executor:
     STEP_REPORT_S = 0.04  #: s of simulated time between the states given to on_step
     realtime = False  #: simulated here: planning is charged beside it (`lookahead`)
     streamed = None
+    on_rest: RestCallback | None = None  #: see `Execution.on_rest`
 
     def __init__(self, scene: Scene, cfg: PlannerConfig, b: float,
                  rng: np.random.Generator, cell: Cell | None = None,
@@ -410,15 +442,16 @@ class Executor:
         self.state = self.world.get_state()
         self.on_step = on_step
 
-    def _run(self, ctrl: np.ndarray, b: float = 0.0) -> None:
+    def _run(self, ctrl: np.ndarray, b: float = 0.0) -> np.ndarray:
         """Run the (T, NU) commands from the current state (noise of slope b), reporting
-        the states to on_step."""
+        the states to on_step; returns the states (T, nstate)."""
         states = self.rollouts.run(self.state, ctrl[None], b, self.rng if b else None)[0]
         if self.on_step is not None:
             k = max(1, round(self.STEP_REPORT_S / self.world.physics.timestep))
             for state in states[k - 1::k]:
                 self.on_step(state)
         self.state = states[-1]
+        return states
 
     def begin(self) -> None:
         """Nothing to wait for: the world starts at rest."""
@@ -426,23 +459,36 @@ class Executor:
     def observe(self) -> Observation:
         """The world's state as motion capture gives it: the objects' planar poses with the
         cell's noise (exact in the planner's model)."""
+        return self._observed(self.state)
+
+    def _observed(self, state: np.ndarray) -> Observation:
+        """State (nstate,) as motion capture gives it (see observe)."""
         c = self.cell
         if c.mocap_noise_m == 0.0 and c.mocap_noise_rad == 0.0:
-            return Observation(self.state)
-        poses = self.world.object_poses(self.state)
+            return Observation(state)
+        poses = self.world.object_poses(state)
         std = np.array([c.mocap_noise_m, c.mocap_noise_m, c.mocap_noise_rad])
         noise = std * self.sensing.standard_normal(poses.shape)
-        noisy = self.world.with_poses(self.state, objects=poses + noise)
+        noisy = self.world.with_poses(state, objects=poses + noise)
         v = slice(self.world.index.qvel0, self.world.index.qvel0 + self.world.model.nv)
-        noisy[v] = self.state[v]  # the speeds stay the world's (rest is judged on them)
+        noisy[v] = state[v]  # the speeds stay the world's (rest is judged on them)
         return Observation(noisy)
 
     def execute(self, action: np.ndarray) -> float:
-        """Apply one action; returns the simulated execution time (s) it took."""
+        """Apply one action; returns the simulated execution time (s) it took. With
+        on_rest set, it is called with the observation of the moment from which every
+        object rests until t_rest's end, if that comes after the push and before it."""
         cfg, lag = self.cfg, self._lag()
-        self._run(per_step(action[None, None], cfg.steps_per_action, cfg.settle_steps)[0],
-                  self.b)
-        return self._settle(cfg.dt + cfg.t_rest) + lag + self.cell.mocap_latency_s
+        states = self._run(per_step(action[None, None], cfg.steps_per_action,
+                                    cfg.settle_steps)[0], self.b)
+        latency = self.cell.mocap_latency_s
+        if self.on_rest is not None:
+            i = rest_from(self.world, states[cfg.steps_per_action - 1:])
+            if i is not None and i < cfg.settle_steps:  # at rest before t_rest ends
+                h = self.world.physics.timestep
+                seen = self._observed(states[cfg.steps_per_action - 1 + i]).state
+                self.on_rest(seen, lag + cfg.dt + i * h + latency)
+        return self._settle(cfg.dt + cfg.t_rest) + lag + latency
 
     def _lag(self) -> float:
         """Let the command latency pass with the old (zero) command; returns it (s)."""

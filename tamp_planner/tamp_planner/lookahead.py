@@ -16,6 +16,12 @@ With `lookahead_prepare` K > 1 it prepares for the distribution, not for one poi
 beside the predicted state, from K - 1 representative outcomes of the chosen action's Q
 samples (`representatives`), and repairs the one nearest the observation.
 
+With `lookahead_at_rest` the observation comes as soon as every object rests after the
+push, within t_rest (`Execution.on_rest`), and the repair runs during what is left of
+t_rest: in-process it is charged from then (`rested`); over ROS it runs in the
+preparation's thread, and where the objects move again before t_rest ends it is made
+again from the observation at the end.
+
 The same pipeline serves every planner. What the robot waits for is charged honestly:
 over ROS (`Execution.realtime`) the preparation runs in a thread once the action's
 command has been streamed (`Execution.streamed`), during t_rest and the settling, and
@@ -29,11 +35,12 @@ from __future__ import annotations
 import threading
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .planners import Decision, Planner
+from .workclock import charged
 from .world import World
 
 #: the repairs; FIRST: the episode's first decision, SCRATCH: every decision with the
@@ -108,6 +115,21 @@ class Preparation:
     steps: int
 
 
+@dataclass(frozen=True)
+class _Repaired:
+    """A preparation's repair for an observation: the decision, its repair kind, the
+    prediction error (m) and index of the prepared decision repaired, and the repair's
+    time (s) and physics steps."""
+
+    preparation: Preparation
+    decision: Decision
+    kind: str
+    error: float
+    index: int
+    repair_s: float
+    steps: int
+
+
 class Lookahead:
     """Prepares each next decision during the current action and repairs it on arrival.
 
@@ -125,11 +147,18 @@ class Lookahead:
                    cfg.lookahead)
 
     def __init__(self, policy: Planner, keep_m: float, replan_m: float,
-                 realtime: bool, enabled: bool = True, prepare: int | None = None) -> None:
+                 realtime: bool, enabled: bool = True, prepare: int | None = None,
+                 at_rest: bool | None = None) -> None:
         self.policy, self.keep_m, self.replan_m = policy, keep_m, replan_m
         self.realtime, self.enabled = realtime, enabled
         #: how many decisions to prepare per action (`PlannerConfig.lookahead_prepare`)
         self.prepare = policy.cfg.lookahead_prepare if prepare is None else int(prepare)
+        #: repair from the first resting observation (`PlannerConfig.lookahead_at_rest`)
+        self.at_rest = policy.cfg.lookahead_at_rest if at_rest is None else bool(at_rest)
+        #: the resting observation of the current action, (state, s since it began), and
+        #: over real time the repair begun from it (a Future of `_Repaired`); None: none
+        self._rest: tuple[np.ndarray, float] | None = None
+        self._early: Future | None = None
         self._pool = ThreadPoolExecutor(1, "lookahead") if realtime and enabled else None
         self._pending: Future | tuple | None = None
         #: set once the observation has arrived: a preparation over real time stops there
@@ -172,6 +201,7 @@ class Lookahead:
         outcomes = None if outcomes is None or self.prepare <= 1 else np.array(outcomes)
         self._arrived.clear()
         self._began = time.perf_counter()
+        self._rest, self._early = None, None
         if self._pool is not None:  # over real time, beside the action
             self._pending = self._pool.submit(self._prepare, state, action, gate, outcomes)
         else:  # in-process (or the pipeline off): at finish()
@@ -210,25 +240,29 @@ class Lookahead:
         return Preparation(tuple(options), time.perf_counter() - t0,
                            policy.rollouts.steps_simulated - steps0)
 
-    def finish(self, observed: np.ndarray, execution_s: float) -> Decision:
-        """The decision for the observed resting state (nstate,), repaired from the prepared
-        one; execution_s: how long (s) the action and the settling took. Its info holds
-        repair, prediction_error_m (to the nearest prepared state), wait_s, compute_s, steps,
-        prepared_steps (those of them simulated before the observation: the preparation's),
-        prepared (how many decisions were) and prepared_index (which was repaired; 0: the
-        predicted state's)."""
-        t0 = time.perf_counter()
-        pending, self._pending = self._pending, None
-        if pending is None:
-            raise RuntimeError("finish() without start()")
-        if not self.enabled:
-            return self.first(observed, SCRATCH)
-        if isinstance(pending, Future):
-            self._arrived.set()  # the preparation beside the action stops here
-            preparation = pending.result()
-        else:
-            preparation = self._prepare(*pending)
-        self._expected_s = execution_s
+    def rested(self, observed: np.ndarray | None, at_s: float) -> None:
+        """The objects rest, observed in state (nstate,) at_s (s) after the action began
+        (`Execution.on_rest`): repair from it now, over real time in the preparation's
+        thread once the preparation is done (in-process at finish(), charged from at_s).
+        None: they moved again, and finish() repairs from its own observation."""
+        if self._pending is None or not self.enabled or not self.at_rest:
+            return
+        if observed is None:
+            self._rest = None
+            return
+        self._rest = (np.array(observed), float(at_s))
+        if isinstance(self._pending, Future):
+            self._arrived.set()  # further prepared decisions stop here
+            self._early = self._pool.submit(self._repair_after, self._pending,
+                                            self._rest[0])
+
+    def _repair_after(self, preparation: Future, observed: np.ndarray) -> _Repaired:
+        """Over real time, in the preparation's thread: its repair for `observed`."""
+        return self._repair(preparation.result(), observed)
+
+    def _repair(self, preparation: Preparation, observed: np.ndarray) -> _Repaired:
+        """The prepared decision nearest the observed state (nstate,), kept, re-evaluated
+        or re-planned by its prediction error."""
         t1, steps0 = time.perf_counter(), self.policy.rollouts.steps_simulated
         world = self.policy.world
         errors = _errors(world, _poses(world, np.array([p.predicted for p in
@@ -245,15 +279,50 @@ class Lookahead:
             kind = KEPT if decision is prepared.decision else REEVALUATED
         else:
             kind, decision = REPLANNED, self.policy.replan(prepared.decision, observed)
-        repair_s = time.perf_counter() - t1
-        if self.realtime:
+        return _Repaired(preparation, decision, kind, error, index,
+                         time.perf_counter() - t1,
+                         self.policy.rollouts.steps_simulated - steps0)
+
+    def finish(self, observed: np.ndarray, execution_s: float) -> Decision:
+        """The decision for the observed resting state (nstate,), repaired from the prepared
+        one (or, at rest, from the resting observation `rested` was given); execution_s:
+        how long (s) the action and the settling took. Its info holds repair,
+        prediction_error_m (to the nearest prepared state), wait_s, compute_s, steps,
+        prepared_steps (those of them simulated before the observation: the preparation's),
+        prepared (how many decisions were), prepared_index (which was repaired; 0: the
+        predicted state's) and rest_s (when, in s since the action began, the observation
+        it was repaired from came at rest; None: at the end)."""
+        t0 = time.perf_counter()
+        pending, self._pending = self._pending, None
+        rest, early, self._rest, self._early = self._rest, self._early, None, None
+        if pending is None:
+            raise RuntimeError("finish() without start()")
+        if not self.enabled:
+            return self.first(observed, SCRATCH)
+        if isinstance(pending, Future):
+            self._arrived.set()  # the preparation beside the action stops here
+            if early is not None:
+                repaired = early.result()  # also where it no longer counts: no race
+                if rest is None:  # they moved again: from this observation, both counted
+                    again = self._repair(repaired.preparation, observed)
+                    repaired = replace(again, repair_s=again.repair_s + repaired.repair_s,
+                                       steps=again.steps + repaired.steps)
+            else:
+                repaired = self._repair(pending.result(), observed)
             wait = time.perf_counter() - t0
         else:
-            wait = max(0.0, preparation.compute_s - execution_s) + repair_s
-        steps = preparation.steps + self.policy.rollouts.steps_simulated - steps0
-        decision = _annotate(decision, kind, error, wait, preparation.compute_s + repair_s,
-                             steps, preparation.steps)
-        decision.info.update(prepared=len(preparation.options), prepared_index=index)
+            preparation = self._prepare(*pending)
+            repaired = self._repair(preparation, rest[0] if rest else observed)
+            wait = charged(preparation.compute_s, repaired.repair_s, execution_s,
+                           None if rest is None else rest[1])
+        self._expected_s = execution_s
+        preparation = repaired.preparation
+        decision = _annotate(repaired.decision, repaired.kind, repaired.error, wait,
+                             preparation.compute_s + repaired.repair_s,
+                             preparation.steps + repaired.steps, preparation.steps)
+        decision.info.update(prepared=len(preparation.options),
+                             prepared_index=repaired.index,
+                             rest_s=None if rest is None else round(rest[1], 4))
         return decision
 
 

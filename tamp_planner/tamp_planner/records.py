@@ -59,6 +59,10 @@ class Record(TypedDict, total=False):
     work_rate_steps_per_s: float | None  #: the work clock's rate (steps/s), if one was known
     work_total_s: float | None  #: planning on the work clock plus execution (s)
     decision_work_s: list[float]  #: per decision, its wait on the work clock (s)
+    #: per decision, when (s since the action before it began) its observation came at
+    #: rest (`lookahead_at_rest`); None: at t_rest's end, or the first; absent: older
+    decision_rest_s: list[float | None]
+    decision_prepared_steps: list[int]  #: per decision, its steps simulated beforehand
     level: str  #: the uncertainty level's name (or a calibration file)
     scene_seed: int
     config_hash: str  #: `study.config_hash` of the planner's settings

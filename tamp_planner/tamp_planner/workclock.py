@@ -51,11 +51,26 @@ def check(clock: str, rate: float | None) -> None:
         raise ValueError("the work clock needs a rate (steps/s)")
 
 
-def work_wait(steps: int, prepared_steps: int, execution_s: float, rate: float) -> float:
+def charged(prepared_s: float, repair_s: float, execution_s: float,
+            rest_s: float | None = None) -> float:
+    """What the robot waits (s) in-process for a decision prepared in prepared_s (s, from
+    the action's start) and repaired in repair_s (s), after an action of execution_s (s):
+    what the preparation outlasts the action by, and the repair in full, begun at the
+    observation at its end; or, repaired from an observation at rest rest_s (s) after the
+    action began, what the repair, begun at rest or once prepared, outlasts the action by."""
+    if rest_s is None:
+        return max(0.0, prepared_s - execution_s) + repair_s
+    return max(0.0, max(prepared_s, rest_s) + repair_s - execution_s)
+
+
+def work_wait(steps: int, prepared_steps: int, execution_s: float, rate: float,
+              rest_s: float | None = None) -> float:
     """One decision's wait (s) on the work clock at `rate` steps/s: of its `steps`, the
     `prepared_steps` simulated during the previous action (`execution_s` long; 0 for a
-    decision from scratch) count only where they outlast it, the rest in full."""
-    return max(0.0, prepared_steps / rate - execution_s) + (steps - prepared_steps) / rate
+    decision from scratch) count only where they outlast it, the rest (the repair) in
+    full; or, where the repair began at rest `rest_s` (s) after the action began
+    (`lookahead_at_rest`), only where it outlasts the action too (`charged`)."""
+    return charged(prepared_steps / rate, (steps - prepared_steps) / rate, execution_s, rest_s)
 
 
 def rates_of(path: Path, threads: int = 1) -> dict[str, float]:

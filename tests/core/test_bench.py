@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -85,12 +86,17 @@ def test_the_episode_workload_says_how_long_the_robot_waits(capsys) -> None:
     result = json.loads(capsys.readouterr().out.strip())
     assert result["workloads"] == {}
     modes = result["episodes"]["episode/tampc/push-high"]
-    ahead, scratch = modes["lookahead"], modes["scratch"]
-    for r in (ahead, scratch):
+    assert set(modes) == {"at-rest", "at-end", "scratch"}
+    scratch = modes["scratch"]
+    for r in modes.values():
         assert 0.0 < r["waiting_fraction"] < 1.0
         assert r["steps_per_decision"] > 0 and sum(r["repairs"].values()) == r["n_actions"]
     # from scratch the robot waits for all the planning work; ahead, for part of it
     assert scratch["planning_time_s"] == pytest.approx(scratch["planning_compute_s"])
-    assert ahead["planning_time_s"] < ahead["planning_compute_s"]
+    for ahead in (modes["at-rest"], modes["at-end"]):
+        assert ahead["planning_time_s"] < ahead["planning_compute_s"]
+        assert set(ahead["repairs"]) - {"first"} <= {"kept", "re-evaluated", "re-planned"}
     assert set(scratch["repairs"]) <= {"first", "scratch"}
-    assert "| episode/tampc/push-high | lookahead |" in bench.table(result)
+    table = bench.table(result)
+    assert "| episode/tampc/push-high | at-rest |" in table
+    assert re.search(r"\| episode/tampc/push-high \| scratch \|.*\| scratch 100% \|", table)

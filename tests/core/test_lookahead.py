@@ -7,7 +7,7 @@ import time
 import numpy as np
 import pytest
 
-from tamp_planner.episode import Executor, Names, run_episode, run_loop
+from tamp_planner.episode import Executor, Names, rest_from, run_episode, run_loop
 from tamp_planner.lookahead import (
     FIRST,
     KEPT,
@@ -129,6 +129,87 @@ def test_over_real_time_the_next_decision_is_prepared_while_the_action_runs() ->
     hidden = [c - w for c, w in zip(r.decision_compute_s[1:], r.decision_times_s[1:],
                                     strict=True)]
     assert min(hidden) > 0, (r.decision_compute_s, r.decision_times_s)
+
+
+def test_the_executor_says_when_the_objects_rest_within_t_rest() -> None:
+    """`Executor.on_rest`: once per action, after the push and before t_rest is over, with
+    the state from which every object rests (the same objects as at the action's end)."""
+    scene = make_scene("push-high", 1)
+    cfg = config_of(scene, nthread=1)
+    execution = Executor(scene, cfg, 0.075, np.random.default_rng(0))
+    heard = []
+    execution.on_rest = lambda state, at_s: heard.append((state, at_s))
+    try:
+        executed = execution.execute(np.array([0.0, 0.2, 0.0, 0.0]))
+        final = execution.observe().state
+    finally:
+        execution.close()
+    assert len(heard) == 1
+    state, at_s = heard[0]
+    assert cfg.dt <= at_s < cfg.dt + cfg.t_rest <= executed
+    assert rest_from(execution.world, state[None]) == 0  # at rest when observed
+    assert prediction_error(execution.world, state, final) < 1e-3  # and it stayed there
+
+
+def test_rest_from_is_the_start_of_the_last_resting_stretch(push_high_world) -> None:
+    w = push_high_world
+    still = w.get_state()
+    moving = still.copy()
+    moving[w.index.qvel0] = 0.5  # the object slides along x
+    assert rest_from(w, np.stack([moving, still, moving, still, still])) == 3
+    assert rest_from(w, np.stack([still, still])) == 0
+    assert rest_from(w, np.stack([still, moving])) is None
+
+
+RATE = 67_600.0  #: steps/s: the bench's 1-thread tampc/push-high (results/study-final)
+
+
+def _decisions(cfg, seed: int = 1, b: float = 0.075) -> list[dict]:
+    """The decisions' info of TAMPC's push-high episode `seed` (in-process), each with
+    its wait on the work clock at RATE (work_s) and the action before it (executed_s)."""
+    scene = make_scene("push-high", seed)
+    streams = episode_streams(seed)
+    world = World(scene, cfg.physics)
+    planner = make_planner("tampc", world, cfg, b, streams.planner)
+    execution = Executor(scene, cfg, b, streams.execution)
+    infos: list[dict] = []
+    executed = [0.0]
+
+    def heard(decision, obs, progress) -> None:
+        infos.append(dict(decision.info, work_s=progress.work[-1],
+                          executed_s=progress.execution_s - executed[0]))
+        executed[0] = progress.execution_s
+
+    try:
+        run_loop(world, planner, execution, cfg, Names.of(scene, "tampc", b, seed),
+                 on_decision=heard, work_rate=RATE)
+    finally:
+        planner.close()
+        execution.close()
+    return infos
+
+
+def test_repaired_at_rest_the_wait_is_what_the_repair_outlasts_the_action_by() -> None:
+    """On the work clock (steps at RATE, the same on any load): a repair begun at rest,
+    once prepared, is waited for only where it outlasts the action."""
+    cfg = config_of(make_scene("push-high", 1), nthread=1)
+    at_rest = _decisions(cfg.replace(lookahead_at_rest=True))
+    assert at_rest[0].get("rest_s") is None and at_rest[0]["repair"] == FIRST
+    later = at_rest[1:]
+    assert len(later) >= 2
+    for info in later:  # observed at rest, after the push and before t_rest's end
+        assert cfg.dt <= info["rest_s"] < cfg.dt + cfg.t_rest, info
+        prepared, repair = info["prepared_steps"] / RATE, info["steps"] / RATE
+        repair -= prepared
+        assert info["work_s"] == pytest.approx(
+            max(0.0, max(prepared, info["rest_s"]) + repair - info["executed_s"]))
+    repaired = [i for i in later if i["repair"] != KEPT]
+    assert repaired, [i["repair"] for i in later]
+    assert any(i["work_s"] == 0.0 for i in repaired), [(i["repair"], i["work_s"]) for i in repaired]
+    after = _decisions(cfg)  # at t_rest's end: every repair waited for in full
+    assert all(i.get("rest_s") is None for i in after)
+    assert min(i["work_s"] for i in after[1:] if i["repair"] != KEPT) > 0.0
+    assert sum(i["work_s"] for i in later) < sum(i["work_s"] for i in after[1:])
 
 
 def test_a_pipeline_needs_a_start_before_a_finish(push_high_world, cfg) -> None:

@@ -70,6 +70,12 @@ def test_a_decision_costs_its_steps_and_a_prepared_one_only_what_outlasts_the_ac
     assert work_wait(20_000, 0, 0.0, 10_000.0) == 2.0  # from scratch: all of it
     assert work_wait(5_000, 5_000, 0.9, 10_000.0) == 0.0  # prepared within the action
     assert work_wait(15_000, 12_000, 0.9, 10_000.0) == pytest.approx(0.3 + 0.3)  # overrun + repair
+    # repaired at rest 0.55 s into a 0.9 s action: a repair of 0.3 s is hidden, one of 0.5 s
+    # shows 0.15 s; a preparation that ends after the rest delays the repair's start
+    assert work_wait(8_000, 5_000, 0.9, 10_000.0, rest_s=0.55) == 0.0
+    assert work_wait(10_000, 5_000, 0.9, 10_000.0, rest_s=0.55) == pytest.approx(0.15)
+    assert work_wait(10_000, 7_000, 0.9, 10_000.0, rest_s=0.55) == pytest.approx(0.1)
+    assert work_wait(15_000, 12_000, 0.9, 10_000.0, rest_s=0.9) == pytest.approx(0.6)
     progress = Progress(clock="work", rate=10_000.0)
     for steps, prepared, wait, executed in ((20_000, 0, 7.0, None), (15_000, 12_000, 5.0, 0.9)):
         info = {"wait_s": wait, "compute_s": wait, "steps": steps, "prepared_steps": prepared,

@@ -27,6 +27,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from rostools import START_TIMEOUT_S, Probe, Starter, bringup_domain, ros_domain, ros_env
+from tamp_planner.config import PlannerConfig
 from tamp_planner.episode import run_episode
 from tamp_planner.ros import interface
 from tamp_planner.scenarios import make_scene
@@ -108,15 +109,23 @@ def test_full_episode_over_ros_succeeds_and_is_recorded(tmp_path: Path) -> None:
 
 def test_a_planner_in_a_process_of_its_own_runs_the_episode_over_ros(tmp_path: Path) -> None:
     """planner_process=true: the node's planner runs in a child process
-    (`tamp_planner.remote`), which the node starts and stops with itself."""
+    (`tamp_planner.remote`), which the node starts and stops with itself. With
+    lookahead_at_rest=true it repairs from the poses once they rest, before t_rest is over:
+    the first push here is slow (0.17 m/s), so its object rests within it."""
     done = subprocess.run(BRINGUP + ["--robot", "sim", "--scenario", "push-low", "--seed", "3",
                                      "--param", "planner_process=true",
+                                     "--param", "lookahead_at_rest=true",
                                      "--domain", bringup_domain(62), "--json"],
                           capture_output=True, text=True, timeout=240, env=ros_env(62))
     assert done.returncode == 0, done.stdout + done.stderr
     summary = json.loads(done.stdout.strip().splitlines()[-1])
     assert summary["success"] is True, summary
-    assert summary["n_actions"] >= 1 and min(summary["decision_steps"]) > 0
+    assert summary["n_actions"] >= 2 and min(summary["decision_steps"]) > 0
+    rests = summary["decision_rest_s"]
+    assert len(rests) == summary["n_actions"] and rests[0] is None, rests
+    assert rests[1] is not None, rests
+    dt, t_rest = PlannerConfig.dt, PlannerConfig.t_rest
+    assert all(dt <= t <= dt + t_rest + 0.05 for t in rests[1:] if t is not None), rests
 
 
 def test_bringup_three_times_faster_than_real_time_is_whole_and_calibrates(

@@ -49,6 +49,8 @@ class TopicExecution:
         self._names = [o.name for o in world.scene.objects]
         #: set once an action's command has been streamed (`Execution.streamed`)
         self.streamed = threading.Event()
+        #: `Execution.on_rest`, set by the episode loop (None: not called)
+        self.on_rest: Callable[[np.ndarray | None, float], None] | None = None
 
     # --- Execution -------------------------------------------------------------------------
     def begin(self) -> None:
@@ -66,15 +68,32 @@ class TopicExecution:
 
     def execute(self, action: np.ndarray) -> float:
         """Stream the action for dt, then zero for t_rest and until at rest; returns the
-        time (s, node clock) it took."""
+        time (s, node clock) it took. With on_rest set, it hears during t_rest when every
+        body rests (and when they move again)."""
         start = self._now()
         try:  # (the episode loop clears it before it starts the next preparation)
             self._stream(action, self.cfg.dt)
         finally:
             self.streamed.set()
-        self._sleep(self.cfg.t_rest)
+        if self.on_rest is None:
+            self._sleep(self.cfg.t_rest)
+        else:
+            self._settle_watched(start)
         self._wait_ready(MAX_SETTLE_S)
         return self._now() - start
+
+    def _settle_watched(self, start: float) -> None:
+        """Sleep t_rest (node clock), calling on_rest with the observed state and the time
+        (s) since `start` whenever every body comes to rest, healthy, and with None when
+        they move again."""
+        end, resting = self._now() + self.cfg.t_rest, False
+        while (now := self._now()) < end:
+            self._check()
+            rest = self.observer.problem(now) is None and self.observer.at_rest(now)
+            if rest != resting:
+                self.on_rest(self.observe().state if rest else None, now - start)
+                resting = rest
+            time.sleep(5 * _POLL_S)
 
     def final_step(self, action: np.ndarray, seconds: float) -> float:
         """Hold the final step's action (the grasp; arm still), then wait for rest."""
