@@ -274,8 +274,10 @@ class PlannerConfig:
     #: all), and all of them where none of those K meets the chance constraint (the
     #: fallback then has every candidate). The repair's Q samples are proportional to K.
     #: tuned: 3 on push-high tuning seeds 0-29 (a re-evaluation 19-34% shorter, success as
-    #: today's on evaluation seeds, docs/planner.md); 0 (off) until the study is re-run.
-    lookahead_reevaluate_top: int = 0
+    #: before on evaluation seeds, docs/planner.md); with lookahead_at_rest, on tuning seeds
+    #: 0-19/0-9, 74% of push-high's repairs and 26% of clutter's fit in t_rest (0: 22%, 3%)
+    #: with every episode kept (`results/lookahead/rest/tune`).
+    lookahead_reevaluate_top: int = 3
     #: Prepare for the distribution, not for one point (issue 26): beside the decision
     #: from the predicted resting state, decisions from K - 1 representative outcomes of
     #: the chosen action's Q samples (`lookahead.representatives`: greedy k-medoids under
@@ -290,10 +292,13 @@ class PlannerConfig:
     #: push, within t_rest, and repair the prepared decision from that observation during
     #: what is left of t_rest, not once t_rest is over. Where they move again before t_rest
     #: ends (over ROS), the repair is made again from the last observation. False: the
-    #: observation at t_rest's end, as before. chosen: in-process, objects rest within
-    #: 0.16 s of the push's end (median 0.03-0.05 s on push-high, push-changing and clutter,
-    #: `results/lookahead/rest`), so about 0.3 s of each t_rest is free for the repair.
-    lookahead_at_rest: bool = False
+    #: observation at t_rest's end, as before. chosen: in-process the objects rest a median
+    #: 0.04-0.07 s after the push's end (90th percentile 0.11-0.21 s), so about 0.3 s of
+    #: each t_rest is free for the repair. On tuning seeds (TAMPC at medium, 0-19 push-high,
+    #: 0-9 push-changing and clutter, `results/lookahead/rest/tune`) it kept every object as
+    #: before, and the robot waited 21% of push-high's time instead of 34%, 56% of
+    #: push-changing's instead of 61% (1 thread per episode, on the work clock).
+    lookahead_at_rest: bool = True
     #: Plan in a process of its own (`tamp_planner.remote`, issue 26): the planner's
     #: Python work then holds no lock of the node's, so over ROS the next decision is
     #: prepared from the start of the action, beside the command stream, rather than once

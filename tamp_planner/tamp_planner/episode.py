@@ -117,6 +117,8 @@ class EpisodeResult:
     #: preparation's; 0 for a decision from scratch): with decision_steps and
     #: decision_rest_s, its work-clock wait at any rate (`workclock.work_wait`)
     decision_prepared_steps: list[int] = field(default_factory=list)
+    #: per action, the time (s) it took, its settling included (the final step's not)
+    action_execution_s: list[float] = field(default_factory=list)
 
     def to_dict(self) -> dict:
         """Plain dict for JSON."""
@@ -262,6 +264,7 @@ class Progress:
     work: list[float] = field(default_factory=list)  #: the waits on the work clock (s)
     rests: list[float | None] = field(default_factory=list)  #: `EpisodeResult.decision_rest_s`
     prepared: list[int] = field(default_factory=list)  #: `.decision_prepared_steps`
+    executions: list[float] = field(default_factory=list)  #: `.action_execution_s`
     work_planning_s: float = 0.0
 
     def __post_init__(self) -> None:
@@ -391,6 +394,7 @@ def run_loop(world: World, policy: Planner, execution: Execution, cfg: PlannerCo
                            decision.samples[decision.chosen] if len(decision.samples) else None)
             executed_s = execution.execute(decision.action)
             progress.execution_s += executed_s
+            progress.executions.append(round(executed_s, 4))
             progress.speeds.append(decision.speed)
             obs = execution.observe()
             if on_action is not None:
@@ -413,6 +417,7 @@ def run_loop(world: World, policy: Planner, execution: Execution, cfg: PlannerCo
         time_limit_clock=progress.clock, work_rate_steps_per_s=progress.rate,
         work_total_s=progress.work_total_s, decision_work_s=progress.work,
         decision_rest_s=progress.rests, decision_prepared_steps=progress.prepared,
+        action_execution_s=progress.executions,
     )
 
 

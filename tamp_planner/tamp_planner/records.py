@@ -63,6 +63,7 @@ class Record(TypedDict, total=False):
     #: rest (`lookahead_at_rest`); None: at t_rest's end, or the first; absent: older
     decision_rest_s: list[float | None]
     decision_prepared_steps: list[int]  #: per decision, its steps simulated beforehand
+    action_execution_s: list[float]  #: per action, its time with its settling (s)
     level: str  #: the uncertainty level's name (or a calibration file)
     scene_seed: int
     config_hash: str  #: `study.config_hash` of the planner's settings

@@ -206,7 +206,7 @@ def test_repaired_at_rest_the_wait_is_what_the_repair_outlasts_the_action_by() -
     repaired = [i for i in later if i["repair"] != KEPT]
     assert repaired, [i["repair"] for i in later]
     assert any(i["work_s"] == 0.0 for i in repaired), [(i["repair"], i["work_s"]) for i in repaired]
-    after = _decisions(cfg)  # at t_rest's end: every repair waited for in full
+    after = _decisions(cfg.replace(lookahead_at_rest=False))  # at t_rest's end: in full
     assert all(i.get("rest_s") is None for i in after)
     assert min(i["work_s"] for i in after[1:] if i["repair"] != KEPT) > 0.0
     assert sum(i["work_s"] for i in later) < sum(i["work_s"] for i in after[1:])

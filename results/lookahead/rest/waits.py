@@ -7,8 +7,13 @@ the first decision's wait and a re-evaluation's (median, s), the share of the re
 objects rested where the repair began at rest (`decision_rest_s` less dt; median and 90th
 percentile, s; and how many actions they did not rest within t_rest).
 
-Usage, from the repository root:  .venv/bin/python results/lookahead/rest/waits.py DIR...
-(each DIR a `tamp sweep --out` run on the work clock; its results.jsonl or .jsonl.gz)."""
+Usage, from the repository root:
+  .venv/bin/python results/lookahead/rest/waits.py [--threads N] DIR...
+(each DIR a `tamp sweep --out` run on the work clock; its results.jsonl or .jsonl.gz).
+--threads N: the waits at the rate of DIR/bench.json for N planning threads (2: one
+episode on both cores of the 2-core machine) instead of the rate the sweep ran at,
+recomputed per decision from its steps, prepared steps, rest time and the action before
+it (`workclock.work_wait`; records with action_execution_s)."""
 
 from __future__ import annotations
 
@@ -20,6 +25,7 @@ from pathlib import Path
 
 from tamp_planner.markdown import table
 from tamp_planner.records import parse_records
+from tamp_planner.workclock import BENCH_FILE, rate_for, rates_of, work_wait
 
 DT = 0.5  #: s, an action's duration (`PlannerConfig.dt`)
 
@@ -36,9 +42,21 @@ def _records(d: Path) -> list[dict]:
     return parse_records(text)
 
 
-def row(d: Path) -> list[str]:
-    """One table row of sweep directory d."""
+def rewait(r: dict, rate: float) -> dict:
+    """Record r with its work-clock waits and total at `rate` steps/s."""
+    steps, prepared = r["decision_steps"], r["decision_prepared_steps"]
+    rests, executed = r["decision_rest_s"], [0.0, *r["action_execution_s"]]
+    waits = [work_wait(steps[i], prepared[i], executed[i], rate, rests[i])
+             for i in range(len(steps))]
+    return dict(r, decision_work_s=waits, work_total_s=sum(waits) + r["execution_time_s"])
+
+
+def row(d: Path, threads: int | None = None) -> list[str]:
+    """One table row of sweep directory d (at the rate for `threads`, if given)."""
     rs = _records(d)
+    if threads is not None:
+        rates = rates_of(d / BENCH_FILE, threads)
+        rs = [rewait(r, rate_for(rates, r["planner"], r["scenario"])) for r in rs]
     waits = [(k, w) for r in rs for k, w in zip(r["repairs"], r["decision_work_s"], strict=True)]
     ree = [w for k, w in waits if k == "re-evaluated"] or [0.0]
     first = [w for k, w in waits if k == "first"]
@@ -68,7 +86,10 @@ def _rests(rs: list[dict]) -> str:
 
 def main(argv: list[str]) -> int:
     """Entry point."""
-    print(table(HEADER, [row(Path(d)) for d in argv]))
+    threads = None
+    if argv[:1] == ["--threads"]:
+        threads, argv = int(argv[1]), argv[2:]
+    print(table(HEADER, [row(Path(d), threads) for d in argv]))
     return 0
 
 

@@ -1,0 +1,32 @@
+#!/bin/bash
+# Issue 26, what it must show: TAMPC at medium, evaluation seeds 100000-100029, 30 scenes
+# per task, the final pipeline beside the planner as it was (`--set` turns the new parts
+# off), on the same seeds and the same machine, at the same time (the two settings of a
+# task one after the other, two episodes at a time). The time limit and the waits on the
+# work clock (bench.json, as in run.sh), which load does not change; `waits.py --threads 2`
+# gives them at the bench's rate for one episode on both cores.
+#   eval/final/   the defaults (repair at rest, re-evaluating the best three)
+#   eval/before/  lookahead_at_rest=false, lookahead_reevaluate_top=0: the planner before
+# SETTINGS and TASKS as in run.sh. Resumable; `tamp report results/lookahead/rest/eval/NAME/TASK`.
+set -e
+cd "$(dirname "$0")/../../.."
+. results/sweeplib.sh
+D=results/lookahead/rest
+E=$D/eval
+mkdir -p $E
+start_load_log $E
+for task in ${TASKS:-push-high:30 clutter:30 push-changing:30 push-L:30}; do
+  for entry in ${SETTINGS:-final before:lookahead_at_rest=false,lookahead_reevaluate_top=0}; do
+    name=${entry%%:*}
+    sets=()
+    if [ "$entry" != "$name" ]; then
+      IFS=, read -ra params <<< "${entry#*:}"
+      for p in "${params[@]}"; do sets+=(--set "$p"); done
+    fi
+    out=$E/$name/${task%:*}
+    mkdir -p $out
+    [ -f $out/bench.json ] || cp $D/bench.json $out/bench.json
+    cell $out --scenarios "${task%:*}" --planners tampc --levels medium --scenes "${task#*:}" \
+      --first-seed 100000 --workers 2 "${sets[@]}"
+  done
+done
