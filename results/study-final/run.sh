@@ -3,7 +3,8 @@
 # 200 evaluation scenes per cell (seeds 100000 and up), push-high and push-low x the four
 # levels:
 #   defaults/  TAMPC, UAMPC and MPC with the defaults (the chance constraint and its
-#              confirmation samples, the fallback, the centred prior);
+#              confirmation samples, the fallback, the centred prior; the repair at rest
+#              of the best three prepared candidates, begun again from none at 0a1a3fe);
 #   paper/     TAMPC under the paper's rule: no chance constraint, no confirmation
 #              samples, no prior (the fallback is never reached without the constraint).
 # Resumable: rerun it and it goes on where it stopped (a cell's results.jsonl.gz without

@@ -1,11 +1,11 @@
 """The waits of sweep cells on the work clock (each decision's physics steps at the bench's
 unloaded rate, which load does not change), one markdown row per directory: success, the
 robot's wait as a share of total time (pooled over the episodes, and the median episode's),
-the first decision's wait and a re-evaluation's (median, s), the share of the repairs
-(re-evaluated or re-planned) that the robot did not wait for at all, the median total time
-(s), how the prepared decisions were repaired, and how soon after the push's end the
-objects rested where the repair began at rest (`decision_rest_s` less dt; median and 90th
-percentile, s; and how many actions they did not rest within t_rest).
+the first decision's wait, any decision's and a re-evaluation's (median, s), the share of
+the repairs (re-evaluated or re-planned) that the robot did not wait for at all, the
+median total time (s), how the prepared decisions were repaired, and how soon after the
+push's end the objects rested where the repair began at rest (`decision_rest_s` less dt;
+median and 90th percentile, s; and how many actions they did not rest within t_rest).
 
 Usage, from the repository root:
   .venv/bin/python results/lookahead/rest/waits.py [--threads N] DIR...
@@ -31,7 +31,8 @@ DT = 0.5  #: s, an action's duration (`PlannerConfig.dt`)
 
 
 HEADER = ("cell", "success", "wait share (pooled)", "wait share (median episode)",
-          "first decision (median, s)", "re-evaluation wait (median, s)",
+          "first decision (median, s)", "wait per decision (median, s)",
+          "re-evaluation wait (median, s)",
           "repairs not waited for", "total time (median, s)", "repairs",
           "rest after the push (median, p90 s)")
 
@@ -43,7 +44,12 @@ def _records(d: Path) -> list[dict]:
 
 
 def rewait(r: dict, rate: float) -> dict:
-    """Record r with its work-clock waits and total at `rate` steps/s."""
+    """Record r with its work-clock waits and total at `rate` steps/s. SystemExit for a
+    record without the fields this needs."""
+    missing = {"decision_prepared_steps", "action_execution_s"} - set(r)
+    if missing:
+        raise SystemExit(f"--threads: seed {r['seed']}'s record has no {', '.join(missing)}"
+                         " (records before they were written)")
     steps, prepared = r["decision_steps"], r["decision_prepared_steps"]
     rests, executed = r["decision_rest_s"], [0.0, *r["action_execution_s"]]
     waits = [work_wait(steps[i], prepared[i], executed[i], rate, rests[i])
@@ -69,7 +75,7 @@ def row(d: Path, threads: int | None = None) -> list[str]:
     kinds = ", ".join(f"{repairs[k]} {k}" for k in ("kept", "re-evaluated", "re-planned"))
     return [f"{d.parent.name}/{d.name}", f"{sum(r['success'] for r in rs)}/{len(rs)}",
             f"{pooled:.1%}", f"{median:.1%}", f"{st.median(first):.3f}",
-            f"{st.median(ree):.3f}", f"{hidden:.0%}",
+            f"{st.median(w for _, w in waits):.3f}", f"{st.median(ree):.3f}", f"{hidden:.0%}",
             f"{st.median(r['work_total_s'] for r in rs):.2f}", kinds, _rests(rs)]
 
 

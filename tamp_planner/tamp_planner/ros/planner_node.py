@@ -12,7 +12,8 @@ latest poses, 10 Hz); the final status carries the episode's `EpisodeResult` as 
 (value `result`).
 
 Threads: the episode loop runs in a thread of its own, and the next decision is prepared
-in another while an action runs (`tamp_planner.lookahead`); a single executor thread
+in another while an action runs (`tamp_planner.lookahead`), then repaired there from the
+first poses at rest within t_rest (`lookahead_at_rest`); a single executor thread
 serves the pose callbacks; the 50 Hz command stream has a thread of its own at raised
 priority (50 Hz of sim time under use_sim_time, and never slower than 50 Hz of wall time).
 
