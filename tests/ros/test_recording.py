@@ -15,6 +15,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
+import pytest
 from mcap.reader import make_reader
 from mcap.writer import Writer
 from rclpy.serialization import serialize_message
@@ -54,6 +55,7 @@ def _bringup(tmp_path: Path, seed: int, domain: int, episodes: int = 1,
     return [(r, Path(r["mcap"])) for r in records]
 
 
+@pytest.mark.slow  # about 105 s on 2 cores; `make test` keeps the recorded full episode
 def test_ten_short_episodes_are_recorded_whole(tmp_path: Path) -> None:
     # six bringups of one episode, two at a time, beside them one batch of four (the sim
     # bridge stays up and loads each next scene)
