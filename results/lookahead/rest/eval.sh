@@ -10,7 +10,8 @@
 # SETTINGS and TASKS as in run.sh. Resumable; `tamp report results/lookahead/rest/eval/NAME/TASK`.
 # before/push-L was stopped after 16 of its 30 scenes (committed as a partial cell).
 # Push-changing took more actions with the defaults (12.7 against 10.4 per episode); the
-# cells that separate the two settings, not run yet:
+# cells that separate the two settings (rest-only/push-changing was run: 12.4 actions;
+# top3-only not yet):
 #   SETTINGS="rest-only:lookahead_reevaluate_top=0 top3-only:lookahead_at_rest=false" \
 #     TASKS="push-changing:30" results/lookahead/rest/eval.sh
 set -e
