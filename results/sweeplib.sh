@@ -46,3 +46,25 @@ cell() {
   $T sweep "$@" --out "$out"
   keep "$out"
 }
+
+# setting ENTRY [FLAG]: a study script's setting, NAME or NAME:PARAM=VALUE,PARAM=VALUE, into
+# $name and the array sets (FLAG PARAM=VALUE for each; FLAG --set unless given, e.g. --param).
+setting() {
+  local params p
+  name=${1%%:*}
+  sets=()
+  if [ "$1" != "$name" ]; then
+    IFS=, read -ra params <<< "${1#*:}"
+    for p in "${params[@]}"; do sets+=("${2:---set}" "$p"); done
+  fi
+}
+
+# tampc_cell OUT TASK:SCENES FIRST_SEED WORKERS BENCH [SWEEP_ARGS...]: TAMPC at medium on
+# TASK's SCENES scenes from FIRST_SEED into OUT (`cell`), its bench a copy of BENCH.
+tampc_cell() {
+  local out=$1 task=$2 first=$3 workers=$4 bench=$5; shift 5
+  mkdir -p "$out"
+  [ -f "$out/bench.json" ] || cp "$bench" "$out/bench.json"
+  cell "$out" --scenarios "${task%:*}" --planners tampc --levels medium --scenes "${task#*:}" \
+    --first-seed "$first" --workers "$workers" "$@"
+}

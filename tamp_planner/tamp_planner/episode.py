@@ -213,11 +213,10 @@ def at_rest(world: World, state: np.ndarray) -> bool:
 def rest_from(world: World, states: np.ndarray) -> int | None:
     """The first index of states (T, nstate) from which every state is `at_rest`; None
     where the last is not."""
-    resting = [at_rest(world, s) for s in states]
-    if not resting or not resting[-1]:
-        return None
-    moving = [i for i, r in enumerate(resting) if not r]
-    return moving[-1] + 1 if moving else 0
+    for i in range(len(states) - 1, -1, -1):  # back from the end, to the last motion
+        if not at_rest(world, states[i]):
+            return None if i == len(states) - 1 else i + 1
+    return 0 if len(states) else None
 
 
 def ready(world: World, state: np.ndarray) -> bool:

@@ -147,14 +147,13 @@ class Lookahead:
                    cfg.lookahead)
 
     def __init__(self, policy: Planner, keep_m: float, replan_m: float,
-                 realtime: bool, enabled: bool = True, prepare: int | None = None,
-                 at_rest: bool | None = None) -> None:
+                 realtime: bool, enabled: bool = True, prepare: int | None = None) -> None:
         self.policy, self.keep_m, self.replan_m = policy, keep_m, replan_m
         self.realtime, self.enabled = realtime, enabled
         #: how many decisions to prepare per action (`PlannerConfig.lookahead_prepare`)
         self.prepare = policy.cfg.lookahead_prepare if prepare is None else int(prepare)
         #: repair from the first resting observation (`PlannerConfig.lookahead_at_rest`)
-        self.at_rest = policy.cfg.lookahead_at_rest if at_rest is None else bool(at_rest)
+        self.at_rest = policy.cfg.lookahead_at_rest
         #: the resting observation of the current action, (state, s since it began), and
         #: over real time the repair begun from it (a Future of `_Repaired`); None: none
         self._rest: tuple[np.ndarray, float] | None = None

@@ -20,17 +20,9 @@ start_load_log $D
 DEFAULT="1 4:lookahead_prepare=4 1-keep10mm:lookahead_keep_m=0.01
 4-keep10mm:lookahead_prepare=4,lookahead_keep_m=0.01"
 for entry in ${SETTINGS:-$DEFAULT}; do
-  name=${entry%%:*}
-  sets=()
-  if [ "$entry" != "$name" ]; then
-    IFS=, read -ra params <<< "${entry#*:}"
-    for p in "${params[@]}"; do sets+=(--set "$p"); done
-  fi
+  setting "$entry"
   for task in ${TASKS:-push-high:20 push-changing:10}; do
-    out=$D/$name/${task%:*}
-    mkdir -p $out
-    [ -f $out/bench.json ] || cp results/study-final/defaults/bench.json $out/bench.json
-    cell $out --scenarios "${task%:*}" --planners tampc --levels medium --scenes "${task#*:}" \
-      --first-seed 0 --workers 1 "${sets[@]}"
+    tampc_cell "$D/$name/${task%:*}" "$task" 0 1 results/study-final/defaults/bench.json \
+      "${sets[@]}"
   done
 done

@@ -14,6 +14,7 @@
 set -e
 cd "$(dirname "$0")/../../.."
 export AMENT_PREFIX_PATH=$PWD/.venv ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+. results/sweeplib.sh
 D=results/lookahead/process
 O=${OUT_FILE:-$D/${OUT:-out.txt}}
 : > "$O"
@@ -22,17 +23,12 @@ tmp=$(mktemp -d)
 for i in $(seq "${RUNS:-5}"); do
  for seed in ${SEEDS:-1}; do
   for entry in ${SETTINGS:-today process:planner_process=true}; do
-    setting=${entry%%:*}
-    extra=()
-    if [ "$entry" != "$setting" ]; then
-      IFS=, read -ra params <<< "${entry#*:}"
-      for p in "${params[@]}"; do extra+=(--param "$p"); done
-    fi
+    setting "$entry" --param
     rm -f "$tmp/run.mcap"
     .venv/bin/python bringup_scripts/bringup.py --robot sim --scenario push-high --seed "$seed" \
-      --planner tampc --record "$tmp/run.mcap" --domain $((50 + i)) --json "${extra[@]}" \
+      --planner tampc --record "$tmp/run.mcap" --domain $((50 + i)) --json "${sets[@]}" \
       2>/dev/null | tail -1 > "$tmp/summary.json" || true
-    echo "$setting, seed $seed: $(.venv/bin/python $D/gaps.py "$tmp/summary.json" "$tmp/run.mcap")" | tee -a "$O"
+    echo "$name, seed $seed: $(.venv/bin/python $D/gaps.py "$tmp/summary.json" "$tmp/run.mcap")" | tee -a "$O"
   done
  done
 done

@@ -23,16 +23,7 @@ mkdir -p $E
 start_load_log $E
 for task in ${TASKS:-push-high:30 clutter:30 push-changing:30 push-L:30}; do
   for entry in ${SETTINGS:-final before:lookahead_at_rest=false,lookahead_reevaluate_top=0}; do
-    name=${entry%%:*}
-    sets=()
-    if [ "$entry" != "$name" ]; then
-      IFS=, read -ra params <<< "${entry#*:}"
-      for p in "${params[@]}"; do sets+=(--set "$p"); done
-    fi
-    out=$E/$name/${task%:*}
-    mkdir -p $out
-    [ -f $out/bench.json ] || cp $D/bench.json $out/bench.json
-    cell $out --scenarios "${task%:*}" --planners tampc --levels medium --scenes "${task#*:}" \
-      --first-seed 100000 --workers 2 "${sets[@]}"
+    setting "$entry"
+    tampc_cell "$E/$name/${task%:*}" "$task" 100000 2 $D/bench.json "${sets[@]}"
   done
 done

@@ -19,17 +19,8 @@ D=results/lookahead/rest
 start_load_log $D/tune
 OFF=lookahead_at_rest=false,lookahead_reevaluate_top=0
 for entry in ${SETTINGS:-off:$OFF on:lookahead_at_rest=true,lookahead_reevaluate_top=0 on3}; do
-  name=${entry%%:*}
-  sets=()
-  if [ "$entry" != "$name" ]; then
-    IFS=, read -ra params <<< "${entry#*:}"
-    for p in "${params[@]}"; do sets+=(--set "$p"); done
-  fi
+  setting "$entry"
   for task in ${TASKS:-push-high:20 push-changing:10 clutter:10}; do
-    out=$D/tune/$name/${task%:*}
-    mkdir -p $out
-    [ -f $out/bench.json ] || cp $D/bench.json $out/bench.json
-    cell $out --scenarios "${task%:*}" --planners tampc --levels medium --scenes "${task#*:}" \
-      --first-seed 0 --workers 2 "${sets[@]}"
+    tampc_cell "$D/tune/$name/${task%:*}" "$task" 0 2 $D/bench.json "${sets[@]}"
   done
 done

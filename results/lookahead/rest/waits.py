@@ -17,30 +17,21 @@ it (`workclock.work_wait`; records with action_execution_s)."""
 
 from __future__ import annotations
 
-import gzip
 import statistics as st
 import sys
 from collections import Counter
 from pathlib import Path
 
+from tamp_planner.config import PlannerConfig
 from tamp_planner.markdown import table
-from tamp_planner.records import parse_records
+from tamp_planner.report import load_records
 from tamp_planner.workclock import BENCH_FILE, rate_for, rates_of, work_wait
-
-DT = 0.5  #: s, an action's duration (`PlannerConfig.dt`)
-
 
 HEADER = ("cell", "success", "wait share (pooled)", "wait share (median episode)",
           "first decision (median, s)", "wait per decision (median, s)",
           "re-evaluation wait (median, s)",
           "repairs not waited for", "total time (median, s)", "repairs",
           "rest after the push (median, p90 s)")
-
-
-def _records(d: Path) -> list[dict]:
-    plain, packed = d / "results.jsonl", d / "results.jsonl.gz"
-    text = plain.read_text() if plain.is_file() else gzip.decompress(packed.read_bytes()).decode()
-    return parse_records(text)
 
 
 def rewait(r: dict, rate: float) -> dict:
@@ -59,7 +50,7 @@ def rewait(r: dict, rate: float) -> dict:
 
 def row(d: Path, threads: int | None = None) -> list[str]:
     """One table row of sweep directory d (at the rate for `threads`, if given)."""
-    rs = _records(d)
+    rs = load_records(d)
     if threads is not None:
         rates = rates_of(d / BENCH_FILE, threads)
         rs = [rewait(r, rate_for(rates, r["planner"], r["scenario"])) for r in rs]
@@ -83,7 +74,7 @@ def _rests(rs: list[dict]) -> str:
     """How soon after the push's end (s) the objects rested, median and 90th percentile, and
     how many actions they did not rest within t_rest; "–" where no repair began at rest."""
     rests = [t for r in rs for t in (r.get("decision_rest_s") or [None])[1:]]
-    after = sorted(t - DT for t in rests if t is not None)
+    after = sorted(t - PlannerConfig.dt for t in rests if t is not None)
     if not after:
         return "–"
     p90 = after[min(len(after) - 1, int(0.9 * len(after)))]

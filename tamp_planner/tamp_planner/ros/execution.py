@@ -18,7 +18,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..config import PlannerConfig
-from ..episode import MAX_SETTLE_S, Interrupted, Observation
+from ..episode import MAX_SETTLE_S, Interrupted, Observation, RestCallback
 from ..observer import Observer
 from ..world import NU, World
 
@@ -50,7 +50,7 @@ class TopicExecution:
         #: set once an action's command has been streamed (`Execution.streamed`)
         self.streamed = threading.Event()
         #: `Execution.on_rest`, set by the episode loop (None: not called)
-        self.on_rest: Callable[[np.ndarray | None, float], None] | None = None
+        self.on_rest: RestCallback | None = None
 
     # --- Execution -------------------------------------------------------------------------
     def begin(self) -> None:
