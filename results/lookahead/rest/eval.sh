@@ -9,11 +9,12 @@
 #   eval/before/  lookahead_at_rest=false, lookahead_reevaluate_top=0: the planner before
 # SETTINGS and TASKS as in run.sh. Resumable; `tamp report results/lookahead/rest/eval/NAME/TASK`.
 # before/push-L was stopped after 16 of its 30 scenes (committed as a partial cell).
-# Push-changing took more actions with the defaults (12.7 against 10.4 per episode); the
-# cells that separate the two settings (rest-only/push-changing was run: 12.4 actions;
-# top3-only not yet):
-#   SETTINGS="rest-only:lookahead_reevaluate_top=0 top3-only:lookahead_at_rest=false" \
-#     TASKS="push-changing:30" results/lookahead/rest/eval.sh
+# Push-changing took more actions with the defaults (12.7 against 10.4 per episode; the
+# repair at rest alone, rest-only/push-changing, 12.4): the episodes' sensitivity, not the
+# setting's (perturb.sh: under 0.3 mm of motion-capture noise the order reverses). The
+# rest-only cell was run by
+#   SETTINGS="rest-only:lookahead_reevaluate_top=0" TASKS="push-changing:30" \
+#     results/lookahead/rest/eval.sh
 set -e
 cd "$(dirname "$0")/../../.."
 . results/sweeplib.sh
