@@ -10,7 +10,8 @@
 #   rcl types them: 1.0 is a number, "1.0" text; a number parameter takes an integer too.
 #
 # The planner settings of tamp_planner.config, by flat name, are commented out: unset, each
-#   takes the scene task's default (said where a task has its own); uncomment one to set it.
+#   takes the scene task's default (said where a task has its own), or this node's own where it
+#   has one; uncomment one to set it.
 tamp_planner:
   ros__parameters:
 
@@ -286,9 +287,11 @@ tamp_planner:
     # Plan in a process of its own (`tamp_planner.remote`, issue 26): the planner's Python work
     #   then holds no lock of the node's, so over ROS the next decision is prepared from the
     #   start of the action, beside the command stream, rather than once its command has been
-    #   streamed. The decisions are the same. Left off: over ROS it gained 0.04 in `make demo`'s
-    #   total/execution (1.40 against 1.46, docs/planner.md). (default false)
-    # planner_process: false
+    #   streamed. The decisions are the same. Off here, on in the planner node
+    #   (`ros.planner_params.NODE_SETTINGS`): with the repair at rest, `make demo`'s total was
+    #   1.45x its execution with it against 2.25x without (docs/planner.md). (default false;
+    #   this node: true, over any task's)
+    # planner_process: true
 
     # w_e, edge cost weight. chosen: one sample outside the safe zone must outweigh several
     #   extra actions (k_act), so that risky fast pushes lose on narrow tables. (default 100.0)

@@ -302,8 +302,9 @@ class PlannerConfig:
     #: Plan in a process of its own (`tamp_planner.remote`, issue 26): the planner's
     #: Python work then holds no lock of the node's, so over ROS the next decision is
     #: prepared from the start of the action, beside the command stream, rather than once
-    #: its command has been streamed. The decisions are the same. Left off: over ROS it
-    #: gained 0.04 in `make demo`'s total/execution (1.40 against 1.46, docs/planner.md).
+    #: its command has been streamed. The decisions are the same. Off here, on in the
+    #: planner node (`ros.planner_params.NODE_SETTINGS`): with the repair at rest, `make
+    #: demo`'s total was 1.45x its execution with it against 2.25x without (docs/planner.md).
     planner_process: bool = False
     weights: CostWeights = field(default_factory=CostWeights)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)

@@ -39,33 +39,38 @@ class _Steps:
 
 def _serve(conn: Connection, name: str, scene: Scene, cfg: PlannerConfig, b: float,
            rng: np.random.Generator) -> None:
-    """The child: build the planner, then answer (method, args) until "close"."""
+    """The child: build the planner, then answer (method, args) until "close", or until
+    the pipe is gone (the parent died: it exits quietly, the planner closed)."""
     world = World(scene, cfg.physics)
     planner = make_planner(name, world, cfg.replace(planner_process=False), b, rng)
-    conn.send((True, None, 0))
     try:
+        conn.send((True, None, 0))
         while True:
             method, args = conn.recv()
             if method == "close":
                 break
             try:
-                if method == "warm":
-                    value = planner.warm
-                elif method == "set_warm":
-                    planner.warm = args[0]
-                    value = None
-                else:
-                    value = getattr(planner, method)(*args)
-                    if method == "reevaluate" and value is args[0]:
-                        value = _SAME
-                conn.send((True, value, planner.rollouts.steps_simulated))
+                value = _answer(planner, method, args)
             except Exception as exc:  # the caller raises it
                 conn.send((False, exc, planner.rollouts.steps_simulated))
-    except (EOFError, KeyboardInterrupt):
+                continue
+            conn.send((True, value, planner.rollouts.steps_simulated))
+    except (EOFError, OSError, KeyboardInterrupt):  # OSError: a reset or broken pipe
         pass
     finally:
         planner.close()
         conn.close()
+
+
+def _answer(planner: Planner, method: str, args: tuple) -> object:
+    """The child's answer to one call."""
+    if method == "warm":
+        return planner.warm
+    if method == "set_warm":
+        planner.warm = args[0]
+        return None
+    value = getattr(planner, method)(*args)
+    return _SAME if method == "reevaluate" and value is args[0] else value
 
 
 class RemotePlanner:

@@ -100,14 +100,15 @@ def test_the_committed_examples_are_the_generators_output(tmp_path: Path, capsys
 @pytest.mark.parametrize("scheme", NODES, ids=IDS)
 def test_the_examples_values_are_the_defaults(scheme) -> None:
     """Every value of an example, the settings uncommented too, read as rcl types it, gives
-    the scheme's default (a REQUIRED one its example)."""
+    the scheme's default (a REQUIRED one its example; a setting the node's own default
+    where it has one, `params.node_defaults`)."""
     text = COMMENTED.sub(r"\1\2: \3", example_path(ROOT, scheme).read_text())
     raw = parse_params_text(text).values_for(scheme.node_name)
     parsed = rp.parse_params(scheme.schema, raw)
     for f in param_fields(scheme.schema):
         expected = f.metadata["example"] if f.metadata["required"] else f.default
         assert getattr(parsed, f.name) == expected, f.name
-    defaults = flat_settings(PlannerConfig())
+    defaults = {**flat_settings(PlannerConfig()), **rp.node_defaults(scheme.schema)}
     got = getattr(parsed, "settings", None) or getattr(parsed, "physics", {})
     assert got == {k: defaults[k] for k in setting_names(scheme.schema)}
 

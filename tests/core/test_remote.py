@@ -52,3 +52,53 @@ def test_a_failure_in_the_child_is_raised_at_the_caller(push_high_world, cfg) ->
             planner.predict(x0, decision.action)
     finally:
         planner.close()
+
+
+#: a parent that starts a planner's child, sets it deciding, prints its pid and waits
+_PARENT = """
+import sys, time
+import numpy as np
+from tamp_planner.remote import RemotePlanner
+from tamp_planner.scenarios import make_scene
+from tamp_planner.task import task_of
+from tamp_planner.world import World
+scene = make_scene("push-high", 1)
+cfg = task_of(scene).config(nthread=1)
+world = World(scene, cfg.physics)
+planner = RemotePlanner("tampc", world, cfg, 0.075, np.random.default_rng(0))
+planner._conn.send(("decide", (world.get_state(),)))
+print(planner._process.pid, flush=True)
+time.sleep(120)
+"""
+
+
+def test_a_child_whose_parent_is_killed_exits_quietly() -> None:
+    """A planner node SIGKILLed leaves no planner behind: its child finishes the decision
+    it is in, finds the pipe gone and exits, without a traceback on the node's stderr."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    parent = subprocess.Popen([sys.executable, "-c", _PARENT], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True)
+    try:
+        child = int(parent.stdout.readline())
+        parent.send_signal(signal.SIGKILL)
+        parent.wait(10)
+        deadline = time.monotonic() + 60  # a decision from scratch, on a loaded machine
+        while time.monotonic() < deadline:
+            try:
+                os.kill(child, 0)
+            except ProcessLookupError:
+                break
+            time.sleep(0.1)
+        else:
+            os.kill(child, signal.SIGKILL)
+            pytest.fail("the planning child outlived its parent by 60 s")
+        stderr = parent.stderr.read()  # the child's too: it shares the parent's
+        assert "Traceback" not in stderr, stderr
+    finally:
+        parent.kill()
+        parent.wait(10)

@@ -107,13 +107,14 @@ def test_full_episode_over_ros_succeeds_and_is_recorded(tmp_path: Path) -> None:
     assert {m.header.frame_id for m in last_scene.markers} == {interface.FRAME}
 
 
-def test_a_planner_in_a_process_of_its_own_runs_the_episode_over_ros(tmp_path: Path) -> None:
-    """planner_process=true: the node's planner runs in a child process
-    (`tamp_planner.remote`), which the node starts and stops with itself. With
-    lookahead_at_rest=true it repairs from the poses once they rest, before t_rest is over:
-    the first push here is slow (0.17 m/s), so its object rests within it."""
+def test_a_planner_in_the_nodes_own_process_runs_the_episode_over_ros(tmp_path: Path) -> None:
+    """planner_process=false: the node's planner runs in its own process, in a thread,
+    not in the child process (`tamp_planner.remote`) the node starts by default (the full
+    episodes of this suite run that one). With lookahead_at_rest=true it repairs from the
+    poses once they rest, before t_rest is over: the first push here is slow (0.17 m/s),
+    so its object rests within it."""
     done = subprocess.run(BRINGUP + ["--robot", "sim", "--scenario", "push-low", "--seed", "3",
-                                     "--param", "planner_process=true",
+                                     "--param", "planner_process=false",
                                      "--param", "lookahead_at_rest=true",
                                      "--domain", bringup_domain(62), "--json"],
                           capture_output=True, text=True, timeout=240, env=ros_env(62))
@@ -447,6 +448,26 @@ def test_the_planner_nodes_parameter_defaults_are_the_tasks_config(task: str) ->
     with pytest.raises(ParamError, match="physics.noise_reach") as err:
         planner_config(task_of(task).config, bad.settings)
     assert err.value.name == "physics.noise_reach"
+
+
+def test_the_planner_node_plans_in_a_process_of_its_own_unless_told_otherwise(
+        tmp_path: Path) -> None:
+    """NODE_SETTINGS: the node's own default over the task's, which a given setting
+    overrides; in-process the task's default (off) stays, and the example file says it."""
+    from tamp_planner.ros.params_example import NODES, example_yaml
+    from tamp_planner.ros.planner_params import NODE_SETTINGS, parse_params
+    from tamp_planner.task import config_of
+
+    scene = tmp_path / "scene.yaml"
+    scene.write_text(make_scene("push-high", 1).to_yaml())
+    assert NODE_SETTINGS == {"planner_process": True}
+    assert config_of("push").planner_process is False
+    assert parse_params({"scene_file": str(scene)}).config.planner_process is True
+    given = parse_params({"scene_file": str(scene), "planner_process": False})
+    assert given.config.planner_process is False
+    assert given.config == config_of("push")
+    planner = next(s for s in NODES if s.module.endswith("planner_params"))
+    assert "\n    # planner_process: true\n" in example_yaml(planner)
 
 
 def test_nodes_publish_asynchronously_unless_told_otherwise() -> None:

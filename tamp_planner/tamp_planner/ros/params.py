@@ -59,10 +59,19 @@ def param(default: object = REQUIRED, check: Check | None = None, doc: str = "",
                                        "doc": doc, "example": example})
 
 
-def settings(prefix: str = "") -> Any:
+def settings(prefix: str = "", defaults: Mapping[str, object] | None = None) -> Any:
     """The field that collects planner settings (flat name -> value) whose names start with
-    `prefix` ('' every setting, 'physics.' the physics only)."""
-    return dataclasses.field(default_factory=dict, metadata={"settings": prefix})
+    `prefix` ('' every setting, 'physics.' the physics only). defaults: the node's own
+    defaults of some of them, over the scene task's (`node_defaults`)."""
+    return dataclasses.field(default_factory=dict, metadata={"settings": prefix,
+                                                             "defaults": dict(defaults or {})})
+
+
+def node_defaults(schema: type) -> dict[str, object]:
+    """The planner settings whose default is the node's own rather than the task's (flat
+    name -> value; `settings(defaults=...)`), {} for none."""
+    group = [f for f in dataclasses.fields(schema) if "settings" in f.metadata]
+    return dict(group[0].metadata["defaults"]) if group else {}
 
 
 # --- checks ---------------------------------------------------------------------------------
@@ -212,5 +221,5 @@ def scene_param(value: str, name: str = "scene_file") -> Scene:
 
 
 __all__ = ["NONE_AS_ZERO", "REQUIRED", "ROS_BUILTIN_PARAMS", "ParamError", "at_least", "host",
-           "nonneg", "one_of", "param", "parse_params", "path", "planner_config", "positive",
-           "scene_param", "seed", "settings", "uncertainty"]
+           "node_defaults", "nonneg", "one_of", "param", "parse_params", "path",
+           "planner_config", "positive", "scene_param", "seed", "settings", "uncertainty"]

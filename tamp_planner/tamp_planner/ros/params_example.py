@@ -32,7 +32,7 @@ from .. import config as config_module
 from ..cliargs import OneLineParser
 from ..config import PlannerConfig, flat_settings
 from ..task import FAMILIES
-from .params import NONE_AS_ZERO
+from .params import NONE_AS_ZERO, node_defaults
 from .params_file import PARAMS_KEY, ParamsFileError, parse_params_text
 
 WIDTH = 96  #: comment lines are wrapped to this width
@@ -187,13 +187,17 @@ def _setting_default(name: str, value: object) -> str:
     return yaml_value(value)
 
 
-def _setting_lines(name: str, note: str, indent: str) -> list[str]:
-    """A setting's note and default, then the setting itself, commented out."""
+def _setting_lines(name: str, note: str, indent: str, own: dict[str, object]) -> list[str]:
+    """A setting's note and default, then the setting itself, commented out, at the node's
+    own default where `own` (`params.node_defaults`) holds one."""
     value = flat_settings(PlannerConfig())[name]
     default = _setting_default(name, value)
     tasks = [f"{t.name} task: {_setting_default(name, t.defaults[name])}"
              for t in FAMILIES.values() if name in t.defaults]
     said = f"default {default}" + (", standing for None" if value is None else "")
+    if name in own:
+        default = _setting_default(name, own[name])
+        tasks.append(f"this node: {default}, over any task's")
     where = f"; {', '.join(tasks)}" if tasks else ""
     return ["", *_comment(f"{note} ({said}{where})", indent), f"{indent}# {name}: {default}"]
 
@@ -217,7 +221,9 @@ def _header(scheme: NodeScheme) -> list[str]:
         which = f"settings {prefix}*" if prefix else "settings"
         lines += ["", f"The planner {which} of tamp_planner.config, by flat name, are "
                       "commented out: unset, each takes the scene task's default (said "
-                      "where a task has its own); uncomment one to set it."]
+                      "where a task has its own)"
+                      + (", or this node's own where it has one" if node_defaults(
+                          scheme.schema) else "") + "; uncomment one to set it."]
     return [c.rstrip() for line in lines for c in (_comment(line, "") if line else ["#"])]
 
 
@@ -239,8 +245,9 @@ def example_yaml(scheme: NodeScheme) -> str:
     names = setting_names(schema)
     if names:
         lines += ["", f"{indent}# --- planner settings (tamp_planner.config), commented out ---"]
+        own = node_defaults(schema)
         for name, note in _shared_notes(names).items():
-            lines += _setting_lines(name, note, indent)
+            lines += _setting_lines(name, note, indent, own)
     return "\n".join(lines) + "\n"
 
 

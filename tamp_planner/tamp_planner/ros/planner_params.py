@@ -21,6 +21,12 @@ from . import params as rp
 from .params import REQUIRED, param
 
 NODE_NAME = "tamp_planner"
+#: The node's own defaults, over the scene task's: over ROS the planner plans in a process
+#: of its own, so the next decision is prepared from the action's start, beside the
+#: command stream (`tamp_planner.remote`). `make demo`'s total was 1.45x its execution with
+#: it against 2.25x without (docs/planner.md, "Repairing at rest"). In-process episodes
+#: keep the task's default (off): there no stream runs beside the planner.
+NODE_SETTINGS: dict[str, object] = {"planner_process": True}
 
 
 @dataclass(frozen=True)
@@ -43,18 +49,20 @@ class PlannerNodeParams:
                                         "match the planner's publishers before it acts "
                                         "('': none)")
     await_recorder_s: float = param(15.0, rp.positive, "how long to wait for it (s)")
-    settings: dict = rp.settings()  #: planner settings by flat name, over the task's defaults
+    #: planner settings by flat name, over NODE_SETTINGS, over the scene task's defaults
+    settings: dict = rp.settings(defaults=NODE_SETTINGS)
     scene: Scene = field(default=None)  # type: ignore[assignment]  # loaded, not a parameter
     config: PlannerConfig = field(default=None)  # type: ignore[assignment]
 
 
 def parse_params(raw: Mapping[str, object]) -> PlannerNodeParams:
     """Validate raw parameter values (name -> value), load the scene and build the planner
-    settings (the scene task's defaults with the given settings on top)."""
+    settings (the scene task's defaults, NODE_SETTINGS over them, the given ones on top)."""
     p = rp.parse_params(PlannerNodeParams, raw)
     scene = rp.scene_param(p.scene_file)
-    cfg = rp.planner_config(task_of(scene).config, p.settings)
+    cfg = rp.planner_config(task_of(scene).config, {**rp.node_defaults(PlannerNodeParams),
+                                                    **p.settings})
     return PlannerNodeParams(**{**vars(p), "scene": scene, "config": cfg})
 
 
-__all__ = ["NODE_NAME", "PlannerNodeParams", "parse_params"]
+__all__ = ["NODE_NAME", "NODE_SETTINGS", "PlannerNodeParams", "parse_params"]
