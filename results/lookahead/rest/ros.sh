@@ -1,19 +1,29 @@
 #!/bin/bash
-# Issue 26 over ROS, the repair at rest: `make demo`'s bringup (push-high seed 1, TAMPC,
-# the sim bridge in real time), 5 runs per setting, alternating (ros.txt):
-#   before   lookahead_at_rest=false, lookahead_reevaluate_top=0: the planner before
-#   final    the defaults
-#   process  the defaults and planner_process=true (the preparation from the action's start)
-# then 20 push-high scenes (evaluation seeds 100000-100019), once each, with the setting
-# named by BEST (default process) (ros20.txt). One line per run: outcome, actions, total
-# and execution (s), their ratio, the largest /tamp/cmd_vel gap (results/lookahead/process/gaps.py).
+# Issue 26 over ROS: `make demo`'s bringup (push-high seed 1, TAMPC, the sim bridge in real
+# time), RUNS (5) runs per setting, alternating, into ros-node.txt:
+#   before   lookahead_at_rest=false, lookahead_reevaluate_top=0, planner_process=false:
+#            the planner before the repair at rest, in the node's own process
+#   thread   planner_process=false: today's defaults, planned in the node's own process
+#   final    the node's defaults (the repair at rest of the best three, in a process of
+#            its own: NODE_SETTINGS since 1b7db32)
+# then 20 push-high scenes (evaluation seeds 100000-100019), once each, with the node's
+# defaults (ros20.txt). One line per run: outcome, actions, total and execution (s), their
+# ratio, the largest /tamp/cmd_vel gap (results/lookahead/process/gaps.py); each file ends
+# with `tamp bench` of push-high's first decision beside it. SKIP_DEMO=1 runs the 20 only.
+# ros.txt came from this script at 0a1a3fe, when the node planned in its own process by
+# default: its "final" is "thread" here, its "process" is "final".
 set -e
 cd "$(dirname "$0")/../../.."
 D=results/lookahead/rest
-BEFORE=before:lookahead_at_rest=false,lookahead_reevaluate_top=0
-PROCESS=process:planner_process=true
-[ -n "$SKIP_DEMO" ] || OUT_FILE=$D/ros.txt SETTINGS="$BEFORE final $PROCESS" \
+bench_line() {
+  echo "tamp bench beside it: $(.venv/bin/tamp bench --workloads tampc/push-high/first \
+    --repeats 3 2>/dev/null | tail -1)" >> "$1"
+}
+if [ -z "$SKIP_DEMO" ]; then
+  OUT_FILE=$D/ros-node.txt SETTINGS="before:lookahead_at_rest=false,lookahead_reevaluate_top=0,planner_process=false
+    thread:planner_process=false final" results/lookahead/process/run.sh
+  bench_line $D/ros-node.txt
+fi
+OUT_FILE=$D/ros20.txt RUNS=1 SEEDS="$(seq -s ' ' 100000 100019)" SETTINGS="final" \
   results/lookahead/process/run.sh
-case ${BEST:-process} in process) best=$PROCESS;; *) best=${BEST};; esac
-OUT_FILE=$D/ros20.txt RUNS=1 SEEDS="$(seq -s ' ' 100000 100019)" SETTINGS="$best" \
-  results/lookahead/process/run.sh
+bench_line $D/ros20.txt
