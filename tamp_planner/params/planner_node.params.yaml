@@ -284,6 +284,13 @@ tamp_planner:
     #   thread per episode, on the work clock). (default true)
     # lookahead_at_rest: true
 
+    # Over ROS, begin the first decision from the scene as its file gives it while the episode
+    #   starts (the recorder's match, the first poses), and repair it for the first observation
+    #   like a prepared one (`Lookahead.anticipate`). In-process nothing starts before the first
+    #   observation, so it does nothing there. chosen: the robot waits for the first decision in
+    #   full without it (0.3-1.8 s; docs/planner.md). (default true)
+    # lookahead_first_from_scene: true
+
     # Plan in a process of its own (`tamp_planner.remote`, issue 26): the planner's Python work
     #   then holds no lock of the node's, so over ROS the next decision is prepared from the
     #   start of the action, beside the command stream, rather than once its command has been

@@ -371,10 +371,11 @@ def run_loop(world: World, policy: Planner, execution: Execution, cfg: PlannerCo
     """
     task = world.task
     progress = Progress(clock=time_limit_clock, rate=work_rate)
-    execution.begin()
-    obs = execution.observe()
-    executed_s: float | None = None  # the last action's time (s); None before the first
     with Lookahead.of(policy, execution.realtime) as pipeline:
+        pipeline.anticipate(world.get_state())  # the scene as its file gives it
+        execution.begin()
+        obs = execution.observe()
+        executed_s: float | None = None  # the last action's time (s); None before the first
         if pipeline.enabled and pipeline.at_rest:
             execution.on_rest = pipeline.rested
         while True:

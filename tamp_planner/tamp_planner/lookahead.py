@@ -22,6 +22,10 @@ t_rest: in-process it is charged from then (`rested`); over ROS it runs in the
 preparation's thread, and where the objects move again before t_rest ends it is made
 again from the observation at the end.
 
+With `lookahead_first_from_scene`, over ROS the first decision is begun from the scene
+as its file gives it while the episode starts (`anticipate`), and repaired for the first
+observation the same way.
+
 The same pipeline serves every planner. What the robot waits for is charged honestly:
 over ROS (`Execution.realtime`) the preparation runs in a thread once the action's
 command has been streamed (`Execution.streamed`), during t_rest and the settling, and
@@ -181,8 +185,30 @@ class Lookahead:
         if self._pool is not None:
             self._pool.shutdown(wait=True)
 
+    def anticipate(self, state: np.ndarray) -> None:
+        """Over real time, with `lookahead_first_from_scene`: begin the episode's first
+        decision from `state` (nstate,), the scene as its file gives it, before anything
+        is observed; `first` repairs it for the first observation. Otherwise nothing."""
+        if self._pool is None or not self.policy.cfg.lookahead_first_from_scene:
+            return
+        self._arrived.clear()
+        self._began = time.perf_counter()
+        self._pending = self._pool.submit(self._prepare, np.array(state), None)
+
     def first(self, state: np.ndarray, kind: str = FIRST) -> Decision:
-        """A decision from scratch (the episode's first): the robot waits for all of it."""
+        """The episode's first decision: from scratch, the robot waiting for all of it, or
+        the one `anticipate` began, repaired for the observed state (nstate,) as `finish`
+        repairs (its info's anticipated: how; prediction_error_m: the scene's pose error)."""
+        if isinstance(self._pending, Future):
+            t0 = time.perf_counter()
+            pending, self._pending = self._pending, None
+            repaired = self._repair(pending.result(), state)
+            prep = repaired.preparation
+            decision = _annotate(repaired.decision, kind, repaired.error,
+                                 time.perf_counter() - t0, prep.compute_s + repaired.repair_s,
+                                 prep.steps + repaired.steps, prep.steps)
+            decision.info.update(anticipated=repaired.kind)
+            return decision
         steps0 = self.policy.rollouts.steps_simulated
         decision = self.policy.decide(state)
         return _annotate(decision, kind, None, decision.decision_time_s,
@@ -206,10 +232,11 @@ class Lookahead:
         else:  # in-process (or the pipeline off): at finish()
             self._pending = (np.array(state), np.array(action), None, outcomes)
 
-    def _prepare(self, state: np.ndarray, action: np.ndarray,
+    def _prepare(self, state: np.ndarray, action: np.ndarray | None,
                  gate: threading.Event | None = None, outcomes: np.ndarray | None = None
                  ) -> Preparation:
-        """The decisions from the predicted state and, with outcomes, from their
+        """The decisions from the predicted state (action None: state itself, `anticipate`)
+        and, with outcomes, from their
         representatives; over real time the ones after the first only while another
         decision as long as the last fits before the action is expected to end (as long as
         the last action took) and the observation has not arrived. Each starts from the
@@ -219,7 +246,7 @@ class Lookahead:
             gate.wait()
         policy = self.policy
         t0, steps0 = time.perf_counter(), policy.rollouts.steps_simulated
-        predicted = policy.predict(state, action)
+        predicted = state if action is None else policy.predict(state, action)
         states = ([predicted] if outcomes is None else
                   representatives(policy.world, predicted, outcomes, self.prepare))
         if len(states) == 1:  # the paper's pipeline: no warm start to set aside

@@ -297,3 +297,46 @@ def test_over_real_time_only_the_decisions_that_fit_in_the_action_are_prepared(
         again = pipe.finish(first.samples[first.chosen, 0], 60.0)
         assert again.info["prepared"] == 4
     planner.close()
+
+
+def test_over_real_time_the_first_decision_is_begun_from_the_scene(push_high_world,
+                                                                   cfg) -> None:
+    """lookahead_first_from_scene: begun before anything is observed, from the scene's own
+    state, the first decision is repaired for the observation like a prepared one: kept
+    where the scene is as observed, re-evaluated where its object is 3 cm off. Off, or
+    in-process, nothing is begun and the first decision is made from scratch."""
+    planner = make_planner("tampc", push_high_world, cfg.replace(nthread=1), 0.075,
+                           np.random.default_rng(0))
+    world, x0 = push_high_world, push_high_world.get_state()
+    off = world.with_poses(x0, objects=world.object_poses(x0) + np.array([0.03, 0.0, 0.0]))
+    try:
+        with Lookahead(planner, 0.002, 0.05, realtime=True) as pipe:
+            pipe.anticipate(x0)
+            while not pipe._pending.done():  # the episode starting meanwhile
+                time.sleep(0.01)
+            kept = pipe.first(x0)
+            assert kept.info["repair"] == FIRST and kept.info["anticipated"] == KEPT
+            assert kept.info["prediction_error_m"] == 0.0
+            assert kept.info["steps"] == kept.info["prepared_steps"] > 0
+            assert kept.info["wait_s"] < 0.5 * kept.info["compute_s"]  # made before it
+            pipe.anticipate(x0)
+            moved = pipe.first(off)
+            assert moved.info["anticipated"] == REEVALUATED
+            assert moved.info["prediction_error_m"] == pytest.approx(0.03, abs=1e-6)
+            assert moved.info["steps"] > moved.info["prepared_steps"]  # the repair's too
+        with Lookahead(planner, 0.002, 0.05, realtime=False) as pipe:
+            pipe.anticipate(x0)  # in-process: nothing starts before the observation
+            assert pipe._pending is None
+            assert "anticipated" not in pipe.first(x0).info
+    finally:
+        planner.close()
+    unset = make_planner("tampc", world, cfg.replace(nthread=1,
+                                                     lookahead_first_from_scene=False),
+                         0.075, np.random.default_rng(0))
+    try:
+        with Lookahead(unset, 0.002, 0.05, realtime=True) as pipe:
+            pipe.anticipate(x0)
+            assert pipe._pending is None
+            assert pipe.first(x0).info["prediction_error_m"] is None
+    finally:
+        unset.close()

@@ -51,10 +51,16 @@ class TopicExecution:
         self.streamed = threading.Event()
         #: `Execution.on_rest`, set by the episode loop (None: not called)
         self.on_rest: RestCallback | None = None
+        #: what begin() waits for first, before the poses (the node's recorder match;
+        #: meanwhile the first decision may be begun from the scene, `Lookahead.anticipate`)
+        self.before_begin: Callable[[], None] | None = None
 
     # --- Execution -------------------------------------------------------------------------
     def begin(self) -> None:
-        """Wait until every body is observed, healthy and at rest."""
+        """Wait for before_begin, if set, then until every body is observed, healthy and
+        at rest."""
+        if self.before_begin is not None:
+            self.before_begin()
         self._wait_ready()
 
     def observe(self) -> Observation:

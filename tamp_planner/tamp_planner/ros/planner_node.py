@@ -234,9 +234,10 @@ class PlannerNode(Node):
         """The whole episode (runs once, in its own thread): `run_loop` over the topics."""
         p = self.params
         names = Names.of(self.scene, p.planner, p.uncertainty, p.seed)
+        if p.await_recorder:
+            self.execution.before_begin = lambda: self._await_recorder(p.await_recorder,
+                                                                       p.await_recorder_s)
         try:
-            if p.await_recorder:
-                self._await_recorder(p.await_recorder, p.await_recorder_s)
             result = run_loop(self.world, self.planner, self.execution, self.cfg, names,
                               p.time_limit_s, on_decision=self._on_decision)
         except Interrupted:
