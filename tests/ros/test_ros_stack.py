@@ -84,6 +84,11 @@ def test_full_episode_over_ros_succeeds_and_is_recorded(tmp_path: Path) -> None:
     assert summary["total_time_s"] == pytest.approx(
         summary["planning_time_s"] + summary["execution_time_s"])
     assert len(summary["action_speeds"]) == summary["n_actions"]
+    # the first decision was begun from the scene and repaired for the first poses, which
+    # the exact sim bridge publishes as the scene file gives them (lookahead_first_from_scene)
+    assert summary["repairs"][0] == "first"
+    assert summary["prediction_errors_m"][0] == pytest.approx(0.0, abs=1e-3)
+    assert local["prediction_errors_m"][0] is None  # in-process: from scratch
     topics: dict[str, int] = {}
     with mcap.open("rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
