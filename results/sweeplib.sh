@@ -68,3 +68,10 @@ tampc_cell() {
   cell "$out" --scenarios "${task%:*}" --planners tampc --levels medium --scenes "${task#*:}" \
     --first-seed "$first" --workers "$workers" "$@"
 }
+
+# bench_beside FILE: append `tamp bench` of push-high's first decision (its table row) to
+# FILE, for the machine's rate beside a wall-clock measurement.
+bench_beside() {
+  echo "tamp bench beside it: $($T bench --workloads tampc/push-high/first --repeats 3 \
+    2>/dev/null | tail -1)" >> "$1"
+}

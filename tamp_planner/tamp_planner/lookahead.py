@@ -236,12 +236,12 @@ class Lookahead:
                  gate: threading.Event | None = None, outcomes: np.ndarray | None = None
                  ) -> Preparation:
         """The decisions from the predicted state (action None: state itself, `anticipate`)
-        and, with outcomes, from their
-        representatives; over real time the ones after the first only while another
-        decision as long as the last fits before the action is expected to end (as long as
-        the last action took) and the observation has not arrived. Each starts from the
-        same warm start. A planner in a process of its own (`PlannerConfig.planner_process`)
-        holds no lock of the stream's: it starts at once, not at the gate."""
+        and, with outcomes, from their representatives; over real time the ones after the
+        first only while another decision as long as the last fits before the action is
+        expected to end (as long as the last action took) and the observation has not
+        arrived. Each starts from the same warm start. A planner in a process of its own
+        (`PlannerConfig.planner_process`) holds no lock of the stream's: it starts at once,
+        not at the gate."""
         if gate is not None and not self.policy.cfg.planner_process:
             gate.wait()
         policy = self.policy

@@ -14,16 +14,13 @@
 # default: its "final" is "thread" here, its "process" is "final".
 set -e
 cd "$(dirname "$0")/../../.."
+. results/sweeplib.sh
 D=results/lookahead/rest
-bench_line() {
-  echo "tamp bench beside it: $(.venv/bin/tamp bench --workloads tampc/push-high/first \
-    --repeats 3 2>/dev/null | tail -1)" >> "$1"
-}
 if [ -z "$SKIP_DEMO" ]; then
   OUT_FILE=$D/ros-node.txt SETTINGS="before:lookahead_at_rest=false,lookahead_reevaluate_top=0,planner_process=false
     thread:planner_process=false final" results/lookahead/process/run.sh
-  bench_line $D/ros-node.txt
+  bench_beside $D/ros-node.txt
 fi
 OUT_FILE=$D/ros20.txt RUNS=1 SEEDS="$(seq -s ' ' 100000 100019)" SETTINGS="final" \
   results/lookahead/process/run.sh
-bench_line $D/ros20.txt
+bench_beside $D/ros20.txt
