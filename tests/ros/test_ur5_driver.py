@@ -726,7 +726,12 @@ def test_bringup_ur5_runs_the_planner_against_the_fakes(tmp_path, files, cell, p
     obj = physics.object_pose("object")
     to_goal = math.dist(obj[:2], scene.goal.center)
     pushed = math.dist(obj[:2], scene.objects[0].pose[:2])
-    print(f"arm warnings and errors: {errors}")
+    gaps = [e.data[0] for e in ur.events_of("input_gap", t0)]
+    fired = [(round(e.t - t0, 2), round(e.data[0], 3)) for e in ur.events_of("watchdog_fired", t0)]
+    stopped = [round(e.t - t0, 2) for e in ur.events_of("program_stopped", t0)]
+    print(f"arm warnings and errors: {errors}; RTDE input gaps over 50 ms: {len(gaps)}, "
+          f"largest {max(gaps, default=0.0) * 1e3:.0f} ms; watchdog fired (t, late s) "
+          f"{fired}; script stopped at {stopped}")
     print(f"bringup ran {wall:.1f} s; {len(speedl)} speedL, fastest {fastest:.3f} m/s; tool "
           f"moved {np.round(moved, 3)} m; object pushed {pushed:.3f} m to {np.round(obj, 3)}, "
           f"{to_goal:.3f} m from the goal (radius {scene.goal.radius}); physics "
