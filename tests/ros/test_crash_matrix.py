@@ -19,7 +19,6 @@ import time
 from pathlib import Path
 
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 
 from crash import NAMED, SIGNALS, STILL, child_pid, decode, planar_speed, still_from, wait_phase
@@ -48,22 +47,15 @@ def _latest(probe: Probe) -> float | None:
     return planar_speed(got[-1][1].velocity) if got else None
 
 
-#: the recorder's flush period (s; record.py's flush_period_s): a SIGKILL loses at most
-#: the messages of the last one
-RECORDER_FLUSH_S = 0.5
-
-
-def _wait_kill_point(probe: Probe, victim: str, when: str) -> None:
-    """Wait for the phase `when`. A recorder is killed only once the planner's first status
-    came a flush period before: with its first decision begun while the stack starts, the
-    first push can begin sooner than that, when nothing of the planner's is written yet."""
+def _wait_kill_point(probe: Probe, mcap: Path, victim: str, when: str) -> None:
+    """Wait for the phase `when`. A recorder is killed only once its file holds the
+    planner's status (a SIGKILL keeps what it has flushed, every 0.5 s): with the first
+    decision begun while the stack starts, the first push can begin before that."""
+    deadline = time.monotonic() + 60
+    while victim == "recorder" and not (mcap.exists() and decode(mcap)[0][interface.STATUS]):
+        assert time.monotonic() < deadline, "the recording never held the planner's status"
+        time.sleep(0.05)
     wait_phase(lambda: _latest(probe), when)
-    while victim == "recorder":
-        heard = probe.messages(interface.STATUS)
-        if heard and time.monotonic() - heard[0][0] > RECORDER_FLUSH_S + 0.1:
-            return
-        wait_phase(lambda: _latest(probe), "settle")  # then the next push (or settle)
-        wait_phase(lambda: _latest(probe), when)
 
 
 @pytest.mark.parametrize("victim,when,sig", CASES)
@@ -72,14 +64,13 @@ def test_a_process_killed_mid_run(tmp_path: Path, victim: str, when: str, sig: s
     mcap = tmp_path / "run.mcap"
     probe = Probe(90)
     probe.listen(JointState, interface.JOINT_STATES)
-    probe.listen(DiagnosticArray, interface.STATUS, interface.LATCHED_QOS)
     proc = subprocess.Popen(BRINGUP + RUN + ["--record", str(mcap), "--domain",
                                              bringup_domain(90)],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             env=ros_env(90))
     try:
         pid = child_pid(proc.pid, victim)
-        _wait_kill_point(probe, victim, when)
+        _wait_kill_point(probe, mcap, victim, when)
         t_kill = time.monotonic()
         os.kill(pid, SIGNALS[sig])
         out, _ = proc.communicate(timeout=60)
