@@ -25,6 +25,10 @@ $(STAMP): ros_ws/requirements.txt $(foreach p,$(PACKAGES),$(p)/setup.py)
 	$(PY) -m pip install -q -r ros_ws/requirements.txt
 	$(PY) -m pip install -q $(foreach p,$(PACKAGES),-e ./$(p))
 	touch $@
+	@# written back now, not mid-run: this VM keeps dirty pages up to 600 s, and writing
+	@# back the environment's 1.1 GB stalls the machine and a recorder's fsync
+	@# (results/load/startup_hole/writeback.sh)
+	sync
 
 # the run: runs/<stamp>.mcap, its scene runs/<stamp>.scene.yaml, snapshots runs/<stamp>-snapshots/
 demo: $(STAMP)
@@ -45,6 +49,7 @@ $(LIVE_STAMP): $(LIVE_CLIENT)/package.json $(LIVE_CLIENT)/package-lock.json
 	@command -v npm >/dev/null || { apt-get update -qq && apt-get install -y -qq nodejs npm; }
 	cd $(LIVE_CLIENT) && npm ci --no-audit --no-fund --loglevel=error
 	touch $@
+	sync
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
