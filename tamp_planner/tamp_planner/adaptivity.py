@@ -17,7 +17,13 @@ so there m is d plus a constant (push-high: the 0.19 m from the goal circle to t
 strip's end): within such a scenario m and d are nearly collinear (the table gives their
 correlation r) and only the pushes that turn tell b_margin from b_dist. The sideways
 margin s is not tied to d (on the strip: its half-width less the offset from the axis);
-the same fit with s for m gives the sideways slope. d enters linearly,
+the same fit with s for m gives the sideways slope. Across the scenarios of a level
+(`fits(..., pooled=True)`: push-high with push-low) m is no longer d plus one constant:
+push-low's far edge lies 0.35 m beyond its goal circle against push-high's 0.19 m, so at
+the same d its margins are larger, and the pooled b_margin is the speed's change with the
+room the task leaves. Its goal is larger too, and with two scenarios the goal's size and
+that offset cannot be told apart: the pooled slope is the task's accuracy as a whole, the
+contrast the paper's claim is about. d enters linearly,
 not clipped or logged: a candidate's speed is its path length (about d) over n dt, linear
 in d for each n, and on push-high's demonstration (results/adaptivity/demo) log(d + 1 cm)
 and d clipped at 0.2 m fitted about as well (R^2 0.10 and 0.09 against 0.09 for TAMPC,
@@ -44,7 +50,8 @@ SEED = 0  #: the bootstrap's rng seed (reproducible tables)
 MARGINS = {"along": "action_edge_margins_m", "side": "action_side_margins_m"}
 #: the per-action fields every fit needs
 FIELDS = ("action_goal_distances_m", "action_edge_margins_m")
-Group = tuple[str, str, str]  #: (scenario, level, planner)
+Group = tuple[str, str, str]  #: (scenario, level, planner); pooled: "a+b" for the scenario
+POOL_SEP = "+"  #: joins the scenarios of a pooled group's name
 
 
 def recorded(record: Record) -> bool:
@@ -82,6 +89,17 @@ class Actions:
     def groups(self) -> list[Group]:
         """The (scenario, level, planner) present, sorted."""
         return sorted(set(zip(self.scenario, self.level, self.planner, strict=True)))
+
+    def pooled(self) -> dict[Group, Actions]:
+        """Per (level, planner) with actions of two scenarios or more: the rows of all of
+        them, under the key ("a+b" of the scenarios, sorted, level, planner)."""
+        out = {}
+        for level, planner in sorted(set(zip(self.level, self.planner, strict=True))):
+            rows = self.where((self.level == level) & (self.planner == planner))
+            names = sorted(set(rows.scenario))
+            if len(names) > 1:
+                out[(POOL_SEP.join(names), level, planner)] = rows
+        return out
 
 
 def action_table(records: Sequence[Record]) -> Actions:
@@ -146,11 +164,13 @@ def fit(speed: np.ndarray, margin: np.ndarray, distance: np.ndarray, episode: np
     return Fit(len(speed), n_episodes, coef, ci, r)
 
 
-def fits(table: Actions, margin: str = "along") -> dict[Group, Fit | None]:
-    """Per (scenario, level, planner) the `fit` on margin "along" the push or "side"."""
+def fits(table: Actions, margin: str = "along", pooled: bool = False
+         ) -> dict[Group, Fit | None]:
+    """Per (scenario, level, planner) the `fit` on margin "along" the push or "side"; with
+    pooled, per (level, planner) over its scenarios together (`Actions.pooled`)."""
+    cells = table.pooled() if pooled else {k: table.group(k) for k in table.groups()}
     out = {}
-    for key in table.groups():
-        g = table.group(key)
+    for key, g in cells.items():
         m = g.margin if margin == "along" else g.side
         ok = ~np.isnan(m)
         out[key] = fit(g.speed[ok], m[ok], g.distance[ok], g.episode[ok])
@@ -217,4 +237,5 @@ def _panel(ax, table: Actions, key: Group, kind: str, edges: np.ndarray, f: Fit 
         ax.plot(xs, f.coef[0] + f.coef[1] * xs + f.coef[2] * d, color=color)
 
 
-__all__ = ["Actions", "Fit", "MARGINS", "action_table", "fit", "fits", "plot", "recorded"]
+__all__ = ["Actions", "Fit", "MARGINS", "POOL_SEP", "action_table", "fit", "fits", "plot",
+           "recorded"]

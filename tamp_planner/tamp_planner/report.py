@@ -163,20 +163,27 @@ def adaptivity_table(records: list[Record]) -> str:
     """Per scenario, level and planner: the actions and episodes fitted, the slope of speed
     on the margin along the push and on the remaining distance (`adaptivity.fit`), the
     correlation of the two, and the slope on the margin sideways (its own fit), each
-    (m/s)/m with its 95% interval; or one line where no record holds the geometry."""
+    (m/s)/m with its 95% interval; then, where a level and planner have two scenarios or
+    more, the same over them pooled (scenario "a+b"); or one line where no record holds
+    the geometry."""
     table = adaptivity.action_table(records)
     if not len(table.speed):
         return ("Adaptivity: not recorded (these records predate the per-action margins and "
                 "remaining distances, `action_edge_margins_m`).")
-    along, side = adaptivity.fits(table, "along"), adaptivity.fits(table, "side")
+    along = adaptivity.fits(table, "along") | adaptivity.fits(table, "along", pooled=True)
+    side = adaptivity.fits(table, "side") | adaptivity.fits(table, "side", pooled=True)
+    cells = {k: table.group(k) for k in table.groups()} | table.pooled()
     b = {(r["scenario"], r["level"]): r["uncertainty_b"] for r in records}
+    for name, level, _ in cells:  # a pooled group's b: its scenarios' at that level
+        bs = {b[(s, level)] for s in name.split(adaptivity.POOL_SEP)}
+        b[(name, level)] = bs.pop() if len(bs) == 1 else float("nan")
     head = ["scenario", "level (b)", "planner", "actions", "episodes",
             "speed on margin along the push ((m/s)/m, 95% CI)",
             "speed on remaining distance ((m/s)/m, 95% CI)", "r(margin, distance)",
             "speed on margin sideways ((m/s)/m, 95% CI)"]
     rows = []
     for key, f in along.items():
-        g = table.group(key)
+        g = cells[key]
         r = "–" if f is None else f"{f.r:.2f}"
         rows.append([key[0], f"{key[1]} ({b[key[:2]]:g})", key[2], f"{len(g.speed)}",
                      f"{len(set(g.episode))}", _interval(f, 1), _interval(f, 2), r,
@@ -185,7 +192,8 @@ def adaptivity_table(records: list[Record]) -> str:
     return (f"Adaptivity: speed = a + b_margin·margin + b_dist·distance per cell, OLS over "
             f"its actions, 95% intervals from {adaptivity.RESAMPLES} bootstrap resamples of "
             f"whole episodes (seed {adaptivity.SEED}); margins to the table's edge, along the "
-            f"push and sideways (its own fit)"
+            f"push and sideways (its own fit); a scenario \"a+b\": the cells of a level "
+            f"and planner pooled, where margins differ at the same distance"
             + (f"; {left} episodes without them left out" if left else "") + ".\n\n"
             + markdown.table(head, rows))
 

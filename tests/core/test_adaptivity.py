@@ -92,6 +92,37 @@ def test_speed_that_follows_the_distance_alone_has_an_interval_on_the_margin_hol
     assert np.array_equal(f.ci, again.ci)  # the bootstrap's seed is fixed
 
 
+def _straight(speed_of, planner: str) -> list[dict]:
+    """Push-high's and push-low's records of pushes straight at the goal: the margin is
+    the distance plus the scenario's far edge beyond the goal (0.19 and 0.35 m)."""
+    records = []
+    for scenario, beyond, seed in (("push-high", 0.19, 1), ("push-low", 0.35, 2)):
+        for r in _records(speed_of, seed=seed):
+            m = np.asarray(r["action_goal_distances_m"]) + beyond
+            v = np.asarray(r["action_speeds"]) + speed_of(m, 0.0) - speed_of(
+                np.asarray(r["action_edge_margins_m"]), 0.0)
+            records.append({**r, "scenario": scenario, "planner": planner,
+                            "action_edge_margins_m": m.tolist(), "action_speeds": v.tolist()})
+    return records
+
+
+def test_pooled_across_scenarios_the_room_a_task_leaves_tells_margin_from_distance() -> None:
+    adapts = action_table(_straight(lambda m, d: 0.05 + 0.3 * m + 0.2 * d, "tampc"))
+    blind = action_table(_straight(lambda m, d: 0.05 + 0.5 * d, "uampc"))
+    for table in (adapts, blind):  # within a scenario margin and distance are collinear
+        assert all(f is None for f in fits(table).values())
+    f = fits(adapts, pooled=True)[("push-high+push-low", "medium", "tampc")]
+    assert (f.n_actions, f.n_episodes) == (320, 40)
+    assert f.coef[1] == pytest.approx(0.3, abs=0.05) and f.ci[1, 0] > 0
+    g = fits(blind, pooled=True)[("push-high+push-low", "medium", "uampc")]
+    assert g.ci[1, 0] < 0 < g.ci[1, 1] and g.coef[2] == pytest.approx(0.5, abs=0.05)
+    text = adaptivity_table(_straight(lambda m, d: 0.05 + 0.3 * m + 0.2 * d, "tampc"))
+    assert "| push-high+push-low | medium (0.075) | tampc | 320 | 40 |" in text
+    assert "| push-low | medium (0.075) | tampc | 160 | 20 | – |" in text  # no fit alone
+    one = action_table(_records(lambda m, d: 0.1 + 0 * m))
+    assert fits(one, pooled=True) == {}  # one scenario: nothing to pool
+
+
 def test_records_without_the_geometry_say_so_in_one_line(tmp_path: Path, capsys) -> None:
     old = _records(lambda m, d: 0.1 + 0 * m, n_episodes=3)
     for r in old:
