@@ -44,6 +44,10 @@ import numpy as np
 from ._net import Closing, Listener, read_exact, read_lines
 
 DT = 0.008  #: controller period of a CB3 (s): 125 Hz
+MAX_CATCH_UP_TICKS = 250  #: a late tick catches up at most this many cycles (2 s)
+#: a tick this many cycles late (48 ms) follows a stall of the test's process, whose RTDE
+#: reader has not read what came meanwhile: the watchdog is judged at the next tick
+STALLED_TICKS = 6
 VERSION = (3, 15, 8, 106339)  #: URControl version reported over RTDE
 POLYSCOPE = "URSoftware 3.15.8.106339 (Jan 10 2024)"
 
@@ -422,29 +426,36 @@ class FakeURController(Closing):
 
     # --- the controller cycle -----------------------------------------------------------
     def _run(self) -> None:
-        next_t = time.monotonic()
+        """Tick every DT on the wall clock. A real controller never falls behind, but this
+        thread shares the test's process and machine: late, one tick catches the missed
+        ones up (the tool's motion, the clock in `timestamp`) and sends one data package
+        per client rather than a burst of them."""
+        start, done = time.monotonic(), 0
         while not self._stop.is_set():
-            next_t += DT
-            self._tick()
-            delay = next_t - time.monotonic()
-            if delay > 0:
-                self._stop.wait(delay)
-            else:
-                next_t = time.monotonic()  # late: skip ahead rather than burst
+            due = int((time.monotonic() - start) / DT) + 1
+            if due > done:
+                self._tick(min(due - done, MAX_CATCH_UP_TICKS))
+                done = due
+            self._stop.wait(max(0.0, start + due * DT - time.monotonic()))
 
-    def _tick(self) -> None:
+    def _tick(self, n: int = 1) -> None:
+        """n controller cycles at once (n > 1: this thread was late)."""
         with self.lock:
-            self._ticks += 1
-            self._check_watchdog()
+            before = self._ticks
+            self._ticks += n
+            if n <= STALLED_TICKS:  # after a stall the inputs that came are still unread
+                self._check_watchdog()
             if self.program_running:
                 self._script_cycle()
             else:
                 self.tool.target[:] = 0.0  # no program, no motion
-            self.tool.step(DT)
+            for _ in range(n):
+                self.tool.step(DT)
             sessions = list(self._sessions)
             values = self._outputs()
         for session in sessions:
-            if session.started and self._ticks % (session.period_ticks * self.rtde_every) == 0:
+            every = session.period_ticks * self.rtde_every
+            if session.started and self._ticks // every > before // every:
                 session.send(DATA, b"\x01" + self._pack(session, values))
 
     def _check_watchdog(self) -> None:
