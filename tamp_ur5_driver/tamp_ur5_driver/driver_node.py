@@ -48,7 +48,6 @@ from tamp_planner.ros.interface import (
     planar_pose_msg,
     stamp_problem,
 )
-from tamp_planner.ros.priority import restore_priority
 from tamp_planner.ros.runner import given_params, init_node, run_node
 
 from .arm import ArmLoop, ArmOutputs
@@ -71,7 +70,9 @@ class DriverNode(Node):
 
     def __init__(self, stop: threading.Event) -> None:
         init_node(self, NODE_NAME)
-        restore_priority()  # DDS threads are up at raised priority; the node's own are not
+        # every thread of the driver stays at raised priority, the motion capture's too: a
+        # thread at normal priority, starved while it held the GIL, would hold the arm loop
+        # back with it (priority.py, "One niceness per GIL")
         self.params: DriverParams = parse_params(given_params(self))
         p, cal = self.params, self.params.calibration
         self.twist, self.fingers = Latch(), Latch()

@@ -279,6 +279,59 @@ BAD_MOCAP = [("nan", "not finite"), ("silent", "stale"), ("inf", "not finite"),
 
 
 @pytest.mark.parametrize(("mode", "reason"), BAD_MOCAP)
+def _thread_load(pid: int) -> dict[int, tuple[int, int]]:
+    """Per thread of process pid: (niceness, CPU ticks used so far), from /proc."""
+    out = {}
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        try:
+            fields = (task / "stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:  # the thread ended meanwhile
+            continue
+        out[int(task.name)] = (int(fields[16]), int(fields[11]) + int(fields[12]))
+    return out
+
+
+def _children(pid: int) -> list[int]:
+    """The processes whose parent is pid."""
+    kids = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            if int(stat.read_text().rsplit(")", 1)[1].split()[1]) == pid:
+                kids.append(int(stat.parent.name))
+        except OSError:
+            continue
+    return kids
+
+
+def test_every_thread_of_the_planner_node_that_works_runs_at_one_niceness(
+        tmp_path: Path, procs: Starter, probe_on) -> None:
+    """One niceness per GIL (priority.py): mid-episode every thread of the planner node
+    that uses the CPU runs at the raised niceness (a thread at normal priority holding the
+    GIL would hold the command stream back), and the planning child, the one that plans,
+    at the test's own (normal) niceness."""
+    from test_ur5_driver import granted_niceness
+
+    raised, base = granted_niceness(), os.getpriority(os.PRIO_PROCESS, 0)  # equal: no CAP
+    scene = _scene_file(tmp_path, "push-high", 1)
+    probe = probe_on(63)
+    probe.listen(JointState, interface.JOINT_STATES)
+    procs(BRIDGE + _ros_args(scene_file=scene), 63, "bridge")
+    planner = procs(PLANNER + _ros_args(scene_file=scene), 63, "planner")
+    _wait(lambda: any(math.hypot(*m.velocity[:2]) > 0.01
+                      for _, m in probe.messages(interface.JOINT_STATES)),
+          "the planner's first action", timeout_s=60)
+    before = _thread_load(planner.pid)
+    time.sleep(2.0)  # pushes, rests and repairs
+    after = _thread_load(planner.pid)
+    busy = {tid: nice for tid, (nice, ticks) in after.items()
+            if tid in before and ticks > before[tid][1]}
+    assert busy and set(busy.values()) == {raised}, (busy, raised)
+    planning = [kid for kid in _children(planner.pid)
+                if "spawn_main" in Path(f"/proc/{kid}/cmdline").read_bytes().decode()]
+    assert len(planning) == 1, planning
+    assert {nice for nice, _ in _thread_load(planning[0]).values()} == {base}
+
+
 def test_bad_motion_capture_gives_zero_command_and_a_reason(tmp_path: Path, procs: Starter,
                                                             probe_on, mode: str,
                                                             reason: str) -> None:

@@ -72,7 +72,7 @@ class PlannerNode(Node):
 
     def __init__(self, stop: threading.Event) -> None:
         init_node(self, NODE_NAME)
-        restore_priority()  # its DDS threads are up at raised priority; the rollouts are not
+        restore_priority()  # DDS threads are up raised; rollouts and the planning child not
         self.params: PlannerNodeParams = parse_params(given_params(self))
         p = self.params
         self.scene: Scene = p.scene
@@ -231,7 +231,12 @@ class PlannerNode(Node):
 
     # --- the episode -----------------------------------------------------------------------
     def _run(self) -> None:
-        """The whole episode (runs once, in its own thread): `run_loop` over the topics."""
+        """The whole episode (runs once, in its own thread): `run_loop` over the topics.
+        With the planner in a process of its own this thread's work is light, and it runs
+        at the stream's raised priority: at normal priority, starved while it held the GIL,
+        it held the stream back with it (`priority`, "One niceness per GIL")."""
+        if self.cfg.planner_process:
+            raise_priority()  # the threads it starts (the lookahead's) inherit it
         p = self.params
         names = Names.of(self.scene, p.planner, p.uncertainty, p.seed)
         if p.await_recorder:

@@ -6,12 +6,23 @@ Linux niceness is per thread and a new thread inherits its creator's. So a node 
 at raised priority (`runner.run_node`): the DDS threads the middleware starts as the node
 is made (receive, events, async writes) inherit it, and a safety loop never waits on a
 lock held by a starved DDS thread (seen under load: the bridge's physics thread stalled
-0.33 s, its DDS threads at niceness 0). The planner and the driver then lower
-themselves back (`restore_priority`) once their node exists, so their own threads (the
-planner's rollouts, the NatNet client, whose loops must not run above Motive and the rest
-of the machine) start at normal priority, and only the loops that stop the robot raise
-themselves. The sim bridge stays raised whole: it stands in for the robot, and a thread
-of its own at normal priority holding the GIL would hold its physics thread up.
+0.33 s, its DDS threads at niceness 0).
+
+One niceness per GIL. A thread at normal priority that holds the GIL, starved by the
+raised threads of the machine, holds every raised thread of its process back with it:
+the GIL knows no priorities. A 50 Hz ticker at -10 beside a thread at 0 doing 2 ms of
+Python every 20 ms, on 2 cores with two busy loops at -10 and a sweep beside them:
+largest gap 72-106 ms, 6-25 over 60 ms in 15 s; with that thread at -10 too, 30-32 ms
+and none (`results/load/gil_priority/run.sh`, docs/ros.md). So a process of the stack
+runs at one niceness:
+- the sim bridge and the UR5 driver are raised whole (the driver's motion-capture
+  client too: its loop is light, and at normal priority it could hold the arm loop up);
+- the planner node plans in a child process by default, which runs at normal priority
+  (the node lowers itself back, `restore_priority`, before it starts it), and the node's
+  own threads, the episode's included, run raised. Planning in the node's own process
+  (`planner_process=false`) keeps the rollouts and the episode thread at normal
+  priority, so that planning cannot starve the machine, with the inversion above;
+- the recorder runs raised less (-5), from its start on.
 """
 
 from __future__ import annotations
