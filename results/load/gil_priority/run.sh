@@ -27,27 +27,21 @@ kill "${hogs[@]}"; hogs=()
 git worktree add -q --detach "$tmp/before" "${BEFORE:-HEAD}"
 B=$tmp/before
 OLD="$B/tamp_planner:$B/tamp_sim_bridge:$B/tamp_ur5_driver:$B/tamp_bringup"
-hog
-for i in $(seq "${RUNS:-3}"); do
-  for code in before after; do
-    rm -f "$tmp/run.mcap"
-    if [ $code = before ]; then pp=$OLD; else pp=; fi
-    PYTHONPATH=$pp .venv/bin/python bringup_scripts/bringup.py --robot sim --scenario push-high \
-      --seed 1 --planner tampc --record "$tmp/run.mcap" --domain $((80 + i)) --json 2>/dev/null \
-      | tail -1 > "$tmp/summary.json" || true
-    echo "$code $i: $(.venv/bin/python results/lookahead/process/gaps.py "$tmp/summary.json" "$tmp/run.mcap")" | tee -a $O
+pairs() {  # pairs N DOMAIN: N bringup runs per code, alternating, on domains DOMAIN+i
+  for i in $(seq "$1"); do
+    for code in before after; do
+      rm -f "$tmp/run.mcap"
+      if [ $code = before ]; then pp=$OLD; else pp=; fi
+      PYTHONPATH=$pp .venv/bin/python bringup_scripts/bringup.py --robot sim --scenario push-high \
+        --seed 1 --planner tampc --record "$tmp/run.mcap" --domain $(($2 + i)) --json 2>/dev/null \
+        | tail -1 > "$tmp/summary.json" || true
+      echo "$code $i: $(.venv/bin/python results/lookahead/process/gaps.py "$tmp/summary.json" "$tmp/run.mcap")" | tee -a $O
+    done
   done
-done
+}
+hog
+pairs "${RUNS:-3}" 80
 kill "${hogs[@]}"; hogs=()
 echo "without the busy loop:" >> $O
-for i in $(seq "${QUIET_RUNS:-6}"); do
-  for code in before after; do
-    rm -f "$tmp/run.mcap"
-    if [ $code = before ]; then pp=$OLD; else pp=; fi
-    PYTHONPATH=$pp .venv/bin/python bringup_scripts/bringup.py --robot sim --scenario push-high \
-      --seed 1 --planner tampc --record "$tmp/run.mcap" --domain $((90 + i)) --json 2>/dev/null \
-      | tail -1 > "$tmp/summary.json" || true
-    echo "$code $i: $(.venv/bin/python results/lookahead/process/gaps.py "$tmp/summary.json" "$tmp/run.mcap")" | tee -a $O
-  done
-done
+pairs "${QUIET_RUNS:-6}" 90
 echo "load after: $(cut -d' ' -f1-3 /proc/loadavg) (1, 5, 15 min)" >> $O
