@@ -278,7 +278,6 @@ BAD_MOCAP = [("nan", "not finite"), ("silent", "stale"), ("inf", "not finite"),
              ("past", "in the past")]
 
 
-@pytest.mark.parametrize(("mode", "reason"), BAD_MOCAP)
 def _thread_load(pid: int) -> dict[int, tuple[int, int]]:
     """Per thread of process pid: (niceness, CPU ticks used so far), from /proc."""
     out = {}
@@ -332,6 +331,7 @@ def test_every_thread_of_the_planner_node_that_works_runs_at_one_niceness(
     assert {nice for nice, _ in _thread_load(planning[0]).values()} == {base}
 
 
+@pytest.mark.parametrize(("mode", "reason"), BAD_MOCAP)
 def test_bad_motion_capture_gives_zero_command_and_a_reason(tmp_path: Path, procs: Starter,
                                                             probe_on, mode: str,
                                                             reason: str) -> None:
