@@ -290,25 +290,13 @@ def _thread_load(pid: int) -> dict[int, tuple[int, int]]:
     return out
 
 
-def _children(pid: int) -> list[int]:
-    """The processes whose parent is pid."""
-    kids = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            if int(stat.read_text().rsplit(")", 1)[1].split()[1]) == pid:
-                kids.append(int(stat.parent.name))
-        except OSError:
-            continue
-    return kids
-
-
 def test_every_thread_of_the_planner_node_that_works_runs_at_one_niceness(
         tmp_path: Path, procs: Starter, probe_on) -> None:
     """One niceness per GIL (priority.py): mid-episode every thread of the planner node
     that uses the CPU runs at the raised niceness (a thread at normal priority holding the
     GIL would hold the command stream back), and the planning child, the one that plans,
     at the test's own (normal) niceness."""
-    from test_ur5_driver import granted_niceness
+    from test_ur5_driver import children, granted_niceness
 
     raised, base = granted_niceness(), os.getpriority(os.PRIO_PROCESS, 0)  # equal: no CAP
     scene = _scene_file(tmp_path, "push-high", 1)
@@ -322,11 +310,13 @@ def test_every_thread_of_the_planner_node_that_works_runs_at_one_niceness(
     before = _thread_load(planner.pid)
     time.sleep(2.0)  # pushes, rests and repairs
     after = _thread_load(planner.pid)
+    # the main thread is left out: run_node keeps it at normal priority, waiting for the
+    # stop, and a wake-up of it now and then is charged a whole clock tick (1 run in 17)
     busy = {tid: nice for tid, (nice, ticks) in after.items()
-            if tid in before and ticks > before[tid][1]}
+            if tid in before and ticks > before[tid][1] and tid != planner.pid}
     assert busy and set(busy.values()) == {raised}, (busy, raised)
-    planning = [kid for kid in _children(planner.pid)
-                if "spawn_main" in Path(f"/proc/{kid}/cmdline").read_bytes().decode()]
+    planning = [int(kid) for kid in children(planner.pid)
+                if b"spawn_main" in Path(f"/proc/{kid}/cmdline").read_bytes()]
     assert len(planning) == 1, planning
     assert {nice for nice, _ in _thread_load(planning[0]).values()} == {base}
 
