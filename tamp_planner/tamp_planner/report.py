@@ -123,11 +123,14 @@ def _header(d: Path, records: list[Record]) -> str:
 
 def study_table(records: list[Record], rates: dict[str, float]) -> str:
     """One row per scenario, planner and level: success with its 95% Wilson interval, total
-    time with its 95% interval, the robot's wait (wall-clock, and at the bench's rate)."""
+    time with its 95% interval, the robot's wait (wall-clock, and at the bench's rate), and
+    the total on the work clock (`work_total_s`: execution plus each decision's physics
+    steps at the unloaded rate, the same on any load; – where a record lacks it)."""
     several = len({r.get("reality", "exact") for r in records}) > 1
     head = ["scenario", "level (b)", "planner", *(["reality"] if several else []),
             "episodes", "success (95% CI)", "actions", "total time (s, ±95% CI)",
-            "robot waited (s)", "at bench rate (s)", "steps/decision (median)"]
+            "robot waited (s)", "at bench rate (s)", "total, work clock (s)",
+            "steps/decision (median)"]
     cells: dict = {}  # grouped once, as summarize groups them
     for r in records:
         cells.setdefault(cell(r), []).append(r)
@@ -141,12 +144,14 @@ def study_table(records: list[Record], rates: dict[str, float]) -> str:
         implied = ("–" if rate is None or not counted
                    else f"{np.mean([implied_wait(r, rate) for r in rs]):.2f}")
         steps = [s for r in rs for s in r.get("decision_steps", [])]
+        work = [r.get("work_total_s") for r in rs]
+        work_total = "–" if None in work else f"{np.mean(work):.1f}"
         rows.append([row["scenario"], f"{row['level']} ({row['uncertainty_b']:g})",
                      row["planner"], *([Path(row["reality"]).stem] if several else []),
                      f"{n}", f"{percent(k, n)} [{100 * lo:.0f}, {100 * hi:.0f}]",
                      f"{row['mean_actions']:.1f}",
                      f"{row['mean_total_time_s']:.1f} ± {row['total_time_ci95_s']:.1f}",
-                     f"{row['mean_planning_time_s']:.2f}", implied,
+                     f"{row['mean_planning_time_s']:.2f}", implied, work_total,
                      f"{int(np.median(steps)):,}" if steps else "–"])
     return markdown.table(head, rows)
 

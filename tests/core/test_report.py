@@ -52,7 +52,7 @@ def test_a_wait_is_scaled_by_the_work_it_did_at_the_bench_rate() -> None:
 def test_the_report_counts_successes_with_their_interval_and_names_the_commit(
         tmp_path: Path) -> None:
     d = tmp_path / "study"
-    _write(d, [_record(100000 + i, i < 9, 3.0 + i) for i in range(10)])
+    _write(d, [_record(100000 + i, i < 9, 3.0 + i, work_total_s=2.0 + i) for i in range(10)])
     (d / "commit.txt").write_text("0123456789abcdef\n")
     samples = [(1000, 2.1, 99), (1030, 1.9, 97), (1060, 2.0, 98), (1090, 2.0, 98),
                (9000, 2.1, 99), (9030, 1.9, 97), (9060, 2.0, 98)]  # resumed after a gap
@@ -70,7 +70,8 @@ def test_the_report_counts_successes_with_their_interval_and_names_the_commit(
     assert (percent(199, 200), percent(194, 200), percent(26, 30)) == ("99.5%", "97%", "86.7%")
     assert cells[6] == "7.5 ± 1.9"  # mean 3..12 s, normal 95% interval
     assert cells[8] == "0.25"  # every episode's waits at the bench's 200,000 steps/s
-    assert cells[9] == "60,000"
+    assert cells[9] == "6.5"  # the work clock's totals, 2..11 s
+    assert cells[10] == "60,000"
     assert main(["report", str(d), "--plot"]) == 0
     assert (d / "success_rate.png").stat().st_size > 0 and (d / "total_time.png").exists()
 
@@ -111,7 +112,8 @@ def test_the_docs_tables_are_the_report_of_the_committed_results() -> None:
             assert block.strip() == text.strip(), (
                 f"{page.name}'s {name}{options}{section} is stale")
             seen.add((page.name, name + section))
-    assert ("README.md", "results/study") in seen and ("results.md", "results/study") in seen
+    assert ("README.md", "results/study-final/defaults") in seen
+    assert ("results.md", "results/study-final/defaults") in seen
     assert ("results.md", "results/adaptivity/demo --adaptivity") in seen
 
 
