@@ -6,6 +6,8 @@ writes regime.png beside it.
 
 A variant is a cell's directory below DIR (tau/0.05-beyond, mpc/no-ceiling, ...); cells
 of one tau are drawn as one line per planner (tau/0.05 and tau/0.05-beyond together).
+The model's own tau up to high (b <= 0.1) is the final study's (results/study-final/
+defaults, push-high), on the map's seeds (100000-100099): the line tau/0.05 joins it.
 Partial cells (results.jsonl.gz without commit.txt, or a results.jsonl being written)
 count as far as they go, and the table says how many episodes each point holds.
 """
@@ -41,17 +43,23 @@ def _variant(cell: Path, root: Path) -> str:
     return name.removesuffix("-beyond")
 
 
-def points(root: Path, scenario: str = "push-high"
+STUDY = Path("results/study-final/defaults")  # tau 0.05 at b <= 0.1
+SEEDS = range(100000, 100100)  # the map's scenes
+
+
+def points(root: Path, scenario: str = "push-high", study: Path | None = STUDY
            ) -> dict[tuple[str, str], dict[float, list[bool]]]:
-    """(variant, planner) -> b -> the successes of its episodes on `scenario`."""
+    """(variant, planner) -> b -> the successes of its episodes on `scenario` (the map's
+    seeds), with `study`'s cells as the variant tau/0.05 where it exists."""
     out: dict[tuple[str, str], dict[float, list[bool]]] = defaultdict(lambda: defaultdict(list))
-    cells = {p.parent for p in root.rglob("results.jsonl*")}
-    for cell in sorted(cells):
+    cells = [(p.parent, _variant(p.parent, root)) for p in root.rglob("results.jsonl*")]
+    if study is not None and study.exists():
+        cells.append((study, "tau/0.05"))
+    for cell, variant in sorted(set(cells)):
         for r in _records(cell):
-            if r["scenario"] != scenario:
+            if r["scenario"] != scenario or r["seed"] not in SEEDS:
                 continue
-            out[(_variant(cell, root), r["planner"])][float(r["uncertainty_b"])].append(
-                bool(r["success"]))
+            out[(variant, r["planner"])][float(r["uncertainty_b"])].append(bool(r["success"]))
     return out
 
 
@@ -73,26 +81,38 @@ def table(data: dict[tuple[str, str], dict[float, list[bool]]]) -> str:
     return "\n".join(rows)
 
 
+def _panel(variant: str) -> str:
+    """The panel a line is drawn in: its tau (the MPC variants run at the model's, 0.05)."""
+    return variant if variant.startswith("tau/") else "tau/0.05"
+
+
 def plot(data: dict[tuple[str, str], dict[float, list[bool]]], out: Path) -> None:
-    """Success against b, one line per (variant, planner), with 95% intervals."""
-    fig, ax = plt.subplots(figsize=(8, 5))
-    lines = sorted(data.items())
-    for i, ((variant, planner), line) in enumerate(lines):
-        bs = sorted(line)
-        shift = 0.0015 * (i - (len(lines) - 1) / 2)  # lines that coincide stay apart
-        rate = [sum(line[b]) / len(line[b]) for b in bs]
-        lo, hi = zip(*(wilson95(sum(line[b]), len(line[b])) for b in bs), strict=True)
-        ax.errorbar([b + shift for b in bs], [100 * r for r in rate],
-                    yerr=[[100 * (r - a) for r, a in zip(rate, lo, strict=True)],
-                          [100 * (c - r) for r, c in zip(rate, hi, strict=True)]],
-                    marker="o", capsize=3, label=f"{planner}, {variant}")
-    ax.set_xlabel("b (noise slope of the velocity, m/s per m/s; lines shifted apart)")
-    ax.set_ylabel("success (%), 95% interval")
-    ax.set_title("push-high: where does an uncertainty-blind planner fail?")
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
+    """Success against b with 95% intervals: a panel per tau, a line per planner, and the
+    MPC variants (one of the fair MPC's additions removed) dashed in the model's panel."""
+    panels = sorted({_panel(v) for v, _ in data}, key=lambda t: float(t.split("/")[1]))
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4.5), sharey=True,
+                             squeeze=False)
+    for ax, panel in zip(axes[0], panels, strict=True):
+        lines = sorted(item for item in data.items() if _panel(item[0][0]) == panel)
+        for i, ((variant, planner), line) in enumerate(lines):
+            bs = sorted(line)
+            shift = 0.0015 * (i - (len(lines) - 1) / 2)  # lines that coincide stay apart
+            rate = [sum(line[b]) / len(line[b]) for b in bs]
+            lo, hi = zip(*(wilson95(sum(line[b]), len(line[b])) for b in bs), strict=True)
+            ax.errorbar([b + shift for b in bs], [100 * r for r in rate],
+                        yerr=[[max(0.0, 100 * (r - a)) for r, a in zip(rate, lo, strict=True)],
+                              [max(0.0, 100 * (c - r)) for r, c in zip(rate, hi, strict=True)]],
+                        marker="o", capsize=3, linestyle="-" if variant == panel else "--",
+                        label=planner if variant == panel else f"{planner}, {variant}")
+        ax.set_title(f"\u03c4 = {panel.split('/')[1]} s" + (" (the model's)"
+                     if panel == "tau/0.05" else ""))
+        ax.set_xlabel("b (lines shifted apart)")
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("push-high success (%), 95% interval")
+    fig.suptitle("push-high: where does an uncertainty-blind planner fail?")
     fig.tight_layout()
-    fig.savefig(out, dpi=120)
+    fig.savefig(out, dpi=110)
     plt.close(fig)
 
 
