@@ -5,7 +5,8 @@ writes regime.png beside it.
     .venv/bin/python results/regime/plot.py [DIR]      # DIR: results/regime by default
 
 A variant is a cell's directory below DIR (tau/0.05-beyond, mpc/no-ceiling, ...); cells
-of one tau are drawn as one line per planner (tau/0.05 and tau/0.05-beyond together).
+of one tau are drawn as one line per planner (tau/0.05, tau/0.05-beyond and
+tau/0.05-further together).
 The model's own tau up to high (b <= 0.1) is the final study's (results/study-final/
 defaults, push-high), on the map's seeds (100000-100099): the line tau/0.05 joins it.
 Partial cells (results.jsonl.gz without commit.txt, or a results.jsonl being written)
@@ -38,9 +39,10 @@ def _records(cell: Path) -> list[dict]:
 
 
 def _variant(cell: Path, root: Path) -> str:
-    """The line a cell's records belong to: its path below root, tau/T-beyond as tau/T."""
+    """The line a cell's records belong to: its path below root, tau/T-beyond (or any
+    tau/T-SUFFIX) as tau/T."""
     name = str(cell.relative_to(root))
-    return name.removesuffix("-beyond")
+    return name.split("-")[0] if name.startswith("tau/") else name
 
 
 STUDY = Path("results/study-final/defaults")  # tau 0.05 at b <= 0.1

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+import pytest
 
 from tamp_planner.actions import straight_line
 from tamp_planner.config import PlannerConfig
@@ -123,3 +124,20 @@ def test_reach_mask_follows_the_commanded_path() -> None:
     ctrl[0, :, :2] = (target - [0.0, -0.6]) / (steps * world.model.opt.timestep)
     near = reach_mask(world, x0[None], ctrl, 0.1)[0, :, world.target_index]
     assert not near[0] and near[-1]  # far at the start, in reach on arrival
+
+
+def test_halving_tau_is_doubling_b_action_for_action() -> None:
+    """Only b/tau enters the noise (variance b*||u||*h/tau a step), so the regime map needs
+    no tau cells: tau halved at b is the same episode as tau at 2b, to rounding."""
+    from tamp_planner.episode import run_episode
+
+    scene = make_scene("push-high", 100008)  # MPC drops it at b = 0.2 after 6 slow pushes
+    cfg = config_of(scene, nthread=1)
+    half = config_of(scene, nthread=1, **{"physics.noise_period": cfg.physics.noise_period / 2})
+    a = run_episode(scene, "mpc", 0.2, 100008, cfg)
+    b = run_episode(scene, "mpc", 0.1, 100008, half)
+    assert a.failure == b.failure == "dropped" and a.n_actions == b.n_actions
+    np.testing.assert_allclose(b.action_speeds, a.action_speeds, rtol=1e-9)
+    assert b.final_goal_distance_m == pytest.approx(a.final_goal_distance_m, abs=1e-9)
+    c = run_episode(scene, "mpc", 0.2, 100008, half)  # tau halved at the same b: not the same
+    assert (c.n_actions, c.final_goal_distance_m) != (a.n_actions, a.final_goal_distance_m)
