@@ -15,7 +15,6 @@ count as far as they go, and the table says how many episodes each point holds.
 
 from __future__ import annotations
 
-import gzip
 import sys
 from collections import defaultdict
 from pathlib import Path
@@ -25,17 +24,16 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from tamp_planner.records import parse_records  # noqa: E402
+from tamp_planner.report import ReportError, load_records  # noqa: E402
 from tamp_planner.stats import percent, wilson95  # noqa: E402
 
 
 def _records(cell: Path) -> list[dict]:
     """A cell's records: its results.jsonl where one is being written, else its gz."""
-    if (cell / "results.jsonl").exists():
-        return parse_records((cell / "results.jsonl").read_text())
-    if (cell / "results.jsonl.gz").exists():
-        return parse_records(gzip.decompress((cell / "results.jsonl.gz").read_bytes()).decode())
-    return []
+    try:
+        return load_records(cell, prefer_live=True)
+    except ReportError:
+        return []
 
 
 def _variant(cell: Path, root: Path) -> str:

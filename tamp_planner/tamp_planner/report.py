@@ -38,14 +38,16 @@ class ReportError(Exception):
     """A directory that holds no study."""
 
 
-def load_records(d: Path) -> list[Record]:
+def load_records(d: Path, prefer_live: bool = False) -> list[Record]:
     """The records of study directory d: results.jsonl.gz if committed, else the
-    results.jsonl a sweep is writing (a torn last line ignored). Raises ReportError."""
+    results.jsonl a sweep is writing (a torn last line ignored); prefer_live: the
+    results.jsonl first, where one exists (a resumed sweep's is the committed gz and
+    more). Raises ReportError."""
     gz, raw = d / "results.jsonl.gz", d / "results.jsonl"
+    if raw.exists() and (prefer_live or not gz.exists()):
+        return parse_records(raw.read_text())
     if gz.exists():
         return parse_records(gzip.decompress(gz.read_bytes()).decode())
-    if raw.exists():
-        return parse_records(raw.read_text())
     raise ReportError(f"{d}: no results.jsonl.gz or results.jsonl")
 
 

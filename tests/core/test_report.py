@@ -10,7 +10,14 @@ from pathlib import Path
 import pytest
 
 from tamp_planner.cli import main
-from tamp_planner.report import ReportError, adaptivity_report, implied_wait, rate_for, report
+from tamp_planner.report import (
+    ReportError,
+    adaptivity_report,
+    implied_wait,
+    load_records,
+    rate_for,
+    report,
+)
 from tamp_planner.stats import percent
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -96,6 +103,20 @@ def test_an_empty_directory_is_a_clear_error(tmp_path: Path, capsys) -> None:
         report(tmp_path)
     assert main(["report", str(tmp_path / "missing")]) == 2
     assert "not a directory" in capsys.readouterr().err
+
+
+def test_a_resumed_sweep_reads_as_committed_or_as_it_goes(tmp_path: Path) -> None:
+    """The committed gz comes first (the docs' tables), the live results.jsonl a resumed
+    sweep appends to with prefer_live (the regime plot of a cell still running)."""
+    _write(tmp_path, [_record(1, True, 5.0)])
+    _write(tmp_path, [_record(1, True, 5.0), _record(2, False, 7.0)], gz=False)
+    assert [r["seed"] for r in load_records(tmp_path)] == [1]
+    assert [r["seed"] for r in load_records(tmp_path, prefer_live=True)] == [1, 2]
+    (tmp_path / "results.jsonl.gz").unlink()
+    assert [r["seed"] for r in load_records(tmp_path)] == [1, 2]
+    (tmp_path / "results.jsonl").unlink()
+    with pytest.raises(ReportError, match="no results"):
+        load_records(tmp_path, prefer_live=True)
 
 
 def test_the_docs_tables_are_the_report_of_the_committed_results() -> None:
