@@ -7,7 +7,8 @@
 # whole tasks behind. The time limit reads the work clock at the rates of bench.json
 # (`tamp bench` on the idle machine, before the sweep; push-changing and push-L take
 # push-high's rates, clutter its own). Resumable: rerun it and it goes on where it
-# stopped; results.jsonl.gz without commit.txt is a partial cell.
+# stopped; results.jsonl.gz without commit.txt is a partial cell. Each task runs in
+# passes of 20 seeds, all three planners in each, so that a partial cell stays balanced.
 # `tamp report results/fig8-scale/TASK` prints a task's table with its adaptivity.
 set -e
 cd "$(dirname "$0")/../.."
@@ -16,11 +17,17 @@ D=results/fig8-scale
 mkdir -p $D
 bench $D tampc/push-high/first,uampc/push-high/first,mpc/push-high/first,tampc/clutter/first
 start_load_log $D
-task() {  # task NAME SCENES
-  mkdir -p "$D/$1"
-  [ -f "$D/$1/bench.json" ] || cp $D/bench.json "$D/$1/bench.json"
-  cell "$D/$1" --scenarios "$1" --planners tampc,uampc,mpc --levels medium --scenes "$2" \
-    --first-seed 100000 --workers 2
+task() {  # task NAME SCENES: in passes of 20 seeds, each pass all three planners
+  local out=$D/$1 n
+  mkdir -p "$out"
+  [ -f "$out/bench.json" ] || cp $D/bench.json "$out/bench.json"
+  [ -f "$out/results.jsonl.gz" ] && [ -f "$out/commit.txt" ] && return
+  resume "$out"
+  for n in $(seq 20 20 "$2"); do
+    $T sweep --scenarios "$1" --planners tampc,uampc,mpc --levels medium --scenes "$n" \
+      --first-seed 100000 --workers 2 --out "$out"
+  done
+  keep "$out"
 }
 task push-changing "${SCENES:-100}"
 task clutter "${SCENES:-100}"
