@@ -3,7 +3,7 @@
 # push-high, evaluation seeds 100000-100099 (SCENES per cell, 100 by default):
 #   tau/0.05-beyond/   b beyond high, 0.15 and 0.2, at the model's tau = 0.05 s (b <= 0.1
 #                      is the final study's, results/study-final/defaults);
-#   tau/0.05-further/  b = 0.3 and 0.4;
+#   tau/0.05-further/  b = 0.3 (where all three fall together: no cell beyond it);
 #   mpc/VARIANT/       MPC with one of the fair MPC's three additions removed, b = 0.05-0.2:
 #                      no-ceiling (mpc_max_speed=0: the 0.1 m/s ceiling), no-fresh
 #                      (mpc_fresh=false: the fresh sequence beside the warm start), no-settle
@@ -38,4 +38,4 @@ sweep $D/tau/0.05-beyond tampc,uampc,mpc $BEYOND
 sweep $D/mpc/no-ceiling mpc $ALL mpc_max_speed=0
 sweep $D/mpc/no-fresh mpc $ALL mpc_fresh=false
 sweep $D/mpc/no-settle mpc $ALL settle_before_terminal=false
-sweep $D/tau/0.05-further tampc,uampc,mpc 0.3,0.4
+sweep $D/tau/0.05-further tampc,uampc,mpc 0.3
