@@ -119,8 +119,11 @@ def _seed_range(records: list[Record]) -> str:
 
 
 def _header(d: Path, records: list[Record]) -> str:
-    commit = (d / "commit.txt").read_text().strip()[:7] if (d / "commit.txt").exists() else "?"
-    return f"{len(records)} episodes, {_seed_range(records)}, commit {commit}; {load_line(d)}."
+    """The first line: episodes, seeds, the commit of a kept sweep (its commit.txt; a sweep
+    without one is partial, results/sweeplib.sh) and the machine's load."""
+    commit = (f"commit {(d / 'commit.txt').read_text().strip()[:7]}"
+              if (d / "commit.txt").exists() else "a partial sweep (no commit.txt yet)")
+    return f"{len(records)} episodes, {_seed_range(records)}, {commit}; {load_line(d)}."
 
 
 def study_table(records: list[Record], rates: dict[str, float]) -> str:

@@ -81,6 +81,8 @@ def test_the_report_counts_successes_with_their_interval_and_names_the_commit(
     assert cells[10] == "60,000"
     assert main(["report", str(d), "--plot"]) == 0
     assert (d / "success_rate.png").stat().st_size > 0 and (d / "total_time.png").exists()
+    (d / "commit.txt").unlink()  # a sweep still going: its first line says so
+    assert "100000-100009, a partial sweep (no commit.txt yet); machine load" in report(d)
 
 
 def test_a_directory_of_settings_is_a_sensitivity_table(tmp_path: Path) -> None:
