@@ -40,10 +40,24 @@ bench() {
 # cell DIR SWEEP_ARGS...: one `tamp sweep SWEEP_ARGS --out DIR`, resumed where it stopped
 # and skipped once kept (a committed results.jsonl.gz with its commit.txt).
 cell() {
-  local out=$1; shift
+  cell_in_passes "$1" 0 0 "${@:2}"
+}
+
+# cell_in_passes DIR STEP SCENES SWEEP_ARGS...: `cell` in passes of STEP seeds, each pass
+# --scenes STEP, 2*STEP, ... up to SCENES (the last exactly SCENES), so that a sweep stopped
+# partway holds every planner and level to within one pass (the grid is planner-major).
+# STEP 0: one pass, SWEEP_ARGS giving --scenes.
+cell_in_passes() {
+  local out=$1 step=$2 scenes=$3 n; shift 3
   [ -f "$out/results.jsonl.gz" ] && [ -f "$out/commit.txt" ] && return
   resume "$out"
-  $T sweep "$@" --out "$out"
+  if [ "$step" -eq 0 ]; then
+    $T sweep "$@" --out "$out"
+  else
+    for n in $(seq "$step" "$step" $((scenes - 1))) "$scenes"; do
+      $T sweep "$@" --scenes "$n" --out "$out"
+    done
+  fi
   keep "$out"
 }
 

@@ -18,16 +18,10 @@ mkdir -p $D
 bench $D tampc/push-high/first,uampc/push-high/first,mpc/push-high/first,tampc/clutter/first
 start_load_log $D
 task() {  # task NAME SCENES: in passes of 20 seeds, each pass all three planners
-  local out=$D/$1 n
-  mkdir -p "$out"
-  [ -f "$out/bench.json" ] || cp $D/bench.json "$out/bench.json"
-  [ -f "$out/results.jsonl.gz" ] && [ -f "$out/commit.txt" ] && return
-  resume "$out"
-  for n in $(seq 20 20 "$2"); do
-    $T sweep --scenarios "$1" --planners tampc,uampc,mpc --levels medium --scenes "$n" \
-      --first-seed 100000 --workers 2 --out "$out"
-  done
-  keep "$out"
+  mkdir -p "$D/$1"
+  [ -f "$D/$1/bench.json" ] || cp $D/bench.json "$D/$1/bench.json"
+  cell_in_passes "$D/$1" 20 "$2" --scenarios "$1" --planners tampc,uampc,mpc --levels medium \
+    --first-seed 100000 --workers 2
 }
 task push-changing "${SCENES:-100}"
 task clutter "${SCENES:-100}"
