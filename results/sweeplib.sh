@@ -2,18 +2,25 @@
 # bench throughput a study's report needs, and its results kept compressed in git.
 T=.venv/bin/tamp
 
-# start_load_log DIR: append "epoch load1 busy%" every 30 s to DIR/load.txt (busy%: all
-# cores, this sweep's own workers included) until the calling script exits.
+# start_load_log DIR: append "epoch load1 busy%" every LOAD_EVERY s (30 unless set) to
+# DIR/load.txt (busy%: all cores, this sweep's own workers included) until the calling
+# script exits; each sample goes to the load.txt of the cell being swept as well (the one
+# `cell_in_passes` names in DIR/.load-cell), so that a kept cell carries its own samples.
 start_load_log() {
-  local log="$1/load.txt"
+  local log="$1/load.txt" every=${LOAD_EVERY:-30}
+  LOAD_CELL_MARK="$1/.load-cell"
+  rm -f "$LOAD_CELL_MARK"
   ( read -r _ u n s i w x y _ < /proc/stat; prev=$((u + n + s + x + y)); prev_all=$((prev + i + w))
-    while sleep 30; do
+    while sleep "$every"; do
       read -r _ u n s i w x y _ < /proc/stat; busy=$((u + n + s + x + y)); all=$((busy + i + w))
-      echo "$(date +%s) $(cut -d' ' -f1 /proc/loadavg) $(( 100 * (busy - prev) / (all - prev_all + 1) ))" >> "$log"
+      line="$(date +%s) $(cut -d' ' -f1 /proc/loadavg) $(( 100 * (busy - prev) / (all - prev_all + 1) ))"
+      echo "$line" >> "$log"
+      cell=$(cat "$LOAD_CELL_MARK" 2>/dev/null || true)
+      if [ -n "$cell" ] && [ "$cell" != "$1" ] && [ -d "$cell" ]; then echo "$line" >> "$cell/load.txt"; fi
       prev=$busy; prev_all=$all
     done ) &
   LOAD_LOG_PID=$!
-  trap 'kill $LOAD_LOG_PID 2>/dev/null' EXIT
+  trap 'kill $LOAD_LOG_PID 2>/dev/null; rm -f "$LOAD_CELL_MARK"' EXIT
 }
 
 # resume DIR: the committed results.jsonl.gz back as the results.jsonl a sweep appends to.
@@ -46,11 +53,12 @@ cell() {
 # cell_in_passes DIR STEP SCENES SWEEP_ARGS...: `cell` in passes of STEP seeds, each pass
 # --scenes STEP, 2*STEP, ... up to SCENES (the last exactly SCENES), so that a sweep stopped
 # partway holds every planner and level to within one pass (the grid is planner-major).
-# STEP 0: one pass, SWEEP_ARGS giving --scenes.
+# STEP 0: one pass, SWEEP_ARGS giving --scenes. Under a load log, DIR gets its samples.
 cell_in_passes() {
   local out=$1 step=$2 scenes=$3 n; shift 3
   [ -f "$out/results.jsonl.gz" ] && [ -f "$out/commit.txt" ] && return
   resume "$out"
+  if [ -n "${LOAD_CELL_MARK:-}" ]; then echo "$out" > "$LOAD_CELL_MARK"; fi
   if [ "$step" -eq 0 ]; then
     $T sweep "$@" --out "$out"
   else
@@ -59,6 +67,7 @@ cell_in_passes() {
     done
   fi
   keep "$out"
+  if [ -n "${LOAD_CELL_MARK:-}" ]; then rm -f "$LOAD_CELL_MARK"; fi
 }
 
 # setting ENTRY [FLAG]: a study script's setting, NAME or NAME:PARAM=VALUE,PARAM=VALUE, into
