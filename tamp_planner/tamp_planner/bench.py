@@ -46,9 +46,9 @@ import numpy as np
 
 from . import markdown
 from .config import PlannerConfig
-from .planners import Decision, make_planner
+from .planners import PLANNERS, Decision, make_planner
 from .rollout import Rollouts
-from .scenarios import make_scene
+from .scenarios import SCENARIOS, make_scene
 from .task import config_of
 from .world import World
 
@@ -266,28 +266,44 @@ def run_workload(w: Workload, repeats: int, cfg: PlannerConfig | None = None,
 
 def run_bench(repeats: int = 7, names: list[str] | None = None,
               progress: Callable[[str], None] | None = None, tries: int = 3) -> dict:
-    """All workloads (or the named ones): {"workloads": {name: figures}, "machine": ...}."""
+    """The default workloads (or the named ones, any `workload` names, in their order):
+    {"workloads": {name: figures}, "episodes": {name: modes}, "machine": ...}.
+    Raises ValueError for a name `workload` does not know."""
+    chosen = [workload(n) for n in names] if names else [*WORKLOADS, *EPISODE_WORKLOADS]
     out: dict = {"workloads": {}, "machine": {"cpus": os.cpu_count(),
-                                              "mujoco": mujoco.__version__}}
-    for w in WORKLOADS:
-        if names and w.name not in names:
-            continue
+                                              "mujoco": mujoco.__version__}, "episodes": {}}
+    for w in chosen:
         if progress:
             progress(w.name)
-        out["workloads"][w.name] = run_workload(w, repeats, tries=tries)
-    out["episodes"] = {}
-    for e in EPISODE_WORKLOADS:
-        if names and e.name not in names:
-            continue
-        if progress:
-            progress(e.name)
-        out["episodes"][e.name] = run_episode_workload(e)
+        if isinstance(w, Workload):
+            out["workloads"][w.name] = run_workload(w, repeats, tries=tries)
+        else:
+            out["episodes"][w.name] = run_episode_workload(w)
     return out
 
 
 def workload_names() -> list[str]:
-    """Every workload's name, decisions and episodes."""
+    """The default workloads' names, decisions and episodes (`tamp bench` alone runs them)."""
     return [w.name for w in WORKLOADS] + [e.name for e in EPISODE_WORKLOADS]
+
+
+def workload(name: str) -> Workload | EpisodeWorkload:
+    """The workload a name gives, for any planner and scenario: planner/scenario/first or
+    planner/scenario/warm (a decision on seed 1's scene), episode/planner/scenario (a
+    whole episode). A sweep benches its own task's decisions so, since a planner's rate
+    differs from task to task (`results/fig8-scale/run.sh`). Raises ValueError, naming
+    the patterns, for anything else."""
+    parts = name.split("/")
+    if len(parts) == 3 and parts[0] == "episode" and parts[1] in PLANNERS \
+            and parts[2] in SCENARIOS:
+        return EpisodeWorkload(parts[1], parts[2])
+    if len(parts) == 3 and parts[0] in PLANNERS and parts[1] in SCENARIOS \
+            and parts[2] in ("first", "warm"):
+        return Workload(parts[0], parts[1], warm=parts[2] == "warm")
+    raise ValueError(
+        f"unknown workload {name!r}: PLANNER/SCENARIO/first|warm or episode/PLANNER/SCENARIO"
+        f" (planners {', '.join(PLANNERS)}; scenarios {', '.join(SCENARIOS)}); the default"
+        f" set: {', '.join(workload_names())}")
 
 
 def table(result: dict) -> str:

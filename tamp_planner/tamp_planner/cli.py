@@ -195,7 +195,8 @@ def _parser() -> argparse.ArgumentParser:
     be.add_argument("--tries", type=int, default=3,
                     help="readings per seed; the least of each is paired (default 3)")
     be.add_argument("--workloads", type=lambda t: [n for n in t.split(",") if n],
-                    help="comma-separated names (default: all)")
+                    help="comma-separated PLANNER/SCENARIO/first|warm or "
+                    "episode/PLANNER/SCENARIO names (default: the fixed set)")
     be.add_argument("--json", action="store_true", help="print one JSON object on one line")
     return p
 
@@ -207,11 +208,10 @@ def _bench(args: argparse.Namespace) -> int:
         if getattr(args, flag) < 1:
             print(f"tamp: error: --{flag} must be >= 1", file=sys.stderr)
             return 2
-    known = set(bench.workload_names())
-    unknown = [n for n in args.workloads or [] if n not in known]
-    if unknown:
-        print(f"tamp: error: unknown workload {unknown[0]!r}; known: {', '.join(sorted(known))}",
-              file=sys.stderr)
+    try:
+        [bench.workload(n) for n in args.workloads or []]
+    except ValueError as e:
+        print(f"tamp: error: {e}", file=sys.stderr)
         return 2
     result = bench.run_bench(args.repeats, args.workloads,
                              None if args.json else lambda n: print(f"  {n} ...", file=sys.stderr),

@@ -95,9 +95,11 @@ def bench_rates(d: Path) -> dict[str, float]:
 
 def rate_for(rates: dict[str, float], planner: str, scenario: str) -> float | None:
     """The bench throughput (steps/s) for a planner on a scenario: its own workload; else,
-    on a scenario of push-high's family (one object: the planner's batching sets the rate),
-    the same planner on push-high, then TAMPC on the scenario; else (clutter: its 6-10x
-    costlier steps set it) TAMPC on the scenario only. None if the bench has none."""
+    on a scenario of push-high's family (one object), the same planner on push-high, then
+    TAMPC on the scenario; else (clutter: its 6-10x costlier steps set it) TAMPC on the
+    scenario only. None if the bench has none. The push-high proxy is approximate: a
+    planner's rate differs from task to task (MPC's on the L ran at 1.3x its push-high
+    rate), so a sweep benches its own scenario where it can."""
     same = family(scenario) == family("push-high")
     proxies = [f"{planner}/push-high/first"] if same else []
     for name in (f"{planner}/{scenario}/first", *proxies, f"tampc/{scenario}/first"):

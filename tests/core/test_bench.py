@@ -64,9 +64,28 @@ def test_a_repeat_is_the_same_work_on_one_thread_and_on_every_core() -> None:
     one.pool.close()
 
 
-def test_unknown_workload_is_rejected(capsys) -> None:
-    assert main(["bench", "--workloads", "rrt/push-low/first"]) == 2
-    assert "unknown workload" in capsys.readouterr().err
+@pytest.mark.parametrize("name", ["rrt/push-low/first", "tampc/push-X/first",
+                                  "tampc/push-low/cold", "episode/tampc", "tampc/push-low"])
+def test_unknown_workload_is_rejected(capsys, name) -> None:
+    assert main(["bench", "--workloads", f"tampc/push-low/first,{name}"]) == 2
+    err = capsys.readouterr().err
+    assert f"unknown workload {name!r}" in err and "PLANNER/SCENARIO/first|warm" in err
+
+
+def test_any_planner_on_any_task_is_a_workload(capsys) -> None:
+    """A sweep benches its own task's rates (`results/fig8-scale/run.sh` for push-L), so
+    the names are a pattern, not only the default set: here MPC on push-low, which the
+    default set lacks, decides on its scene of seed 1 as the sweep's MPC would."""
+    assert "mpc/push-low/first" not in bench.workload_names()
+    assert bench.workload("mpc/push-low/first") == bench.Workload("mpc", "push-low")
+    assert bench.workload("uampc/push-L/warm") == bench.Workload("uampc", "push-L", warm=True)
+    assert bench.workload("episode/mpc/clutter") == bench.EpisodeWorkload("mpc", "clutter")
+    assert main(["bench", "--repeats", "1", "--tries", "1", "--workloads", "mpc/push-low/first",
+                 "--json"]) == 0
+    result = json.loads(capsys.readouterr().out.strip())
+    assert list(result["workloads"]) == ["mpc/push-low/first"] and result["episodes"] == {}
+    figures = result["workloads"]["mpc/push-low/first"]
+    assert figures["steps"] > 0 and figures["steps_per_s"] > 0
 
 
 @pytest.mark.parametrize("flag", ["--repeats", "--tries"])
