@@ -75,17 +75,20 @@ def test_unknown_workload_is_rejected(capsys, name) -> None:
 def test_any_planner_on_any_task_is_a_workload(capsys) -> None:
     """A sweep benches its own task's rates (`results/fig8-scale/run.sh` for push-L), so
     the names are a pattern, not only the default set: here MPC on push-low, which the
-    default set lacks, decides on its scene of seed 1 as the sweep's MPC would."""
+    default set lacks, decides on its scene of seed 1 as the sweep's MPC would, first and
+    warm (again, from its own outcome: MPC samples none)."""
     assert "mpc/push-low/first" not in bench.workload_names()
     assert bench.workload("mpc/push-low/first") == bench.Workload("mpc", "push-low")
     assert bench.workload("uampc/push-L/warm") == bench.Workload("uampc", "push-L", warm=True)
     assert bench.workload("episode/mpc/clutter") == bench.EpisodeWorkload("mpc", "clutter")
-    assert main(["bench", "--repeats", "1", "--tries", "1", "--workloads", "mpc/push-low/first",
+    names = ["mpc/push-low/first", "mpc/push-low/warm"]
+    assert main(["bench", "--repeats", "1", "--tries", "1", "--workloads", ",".join(names),
                  "--json"]) == 0
     result = json.loads(capsys.readouterr().out.strip())
-    assert list(result["workloads"]) == ["mpc/push-low/first"] and result["episodes"] == {}
-    figures = result["workloads"]["mpc/push-low/first"]
-    assert figures["steps"] > 0 and figures["steps_per_s"] > 0
+    assert list(result["workloads"]) == names and result["episodes"] == {}
+    for name in names:
+        figures = result["workloads"][name]
+        assert figures["steps"] > 0 and figures["steps_per_s"] > 0
 
 
 @pytest.mark.parametrize("flag", ["--repeats", "--tries"])
