@@ -168,7 +168,8 @@ class _Decider:
             state = self.x0
             if self.w.warm:
                 first = planner.decide(state)  # then decide again from one of its outcomes
-                state = _an_outcome(first)
+                state = (first.samples[first.chosen, 0] if first.samples.size
+                         else planner.predict(state, first.action))  # MPC samples none
             before = self.pool.steps_simulated
             for pool in pools:
                 pool.calls = []
@@ -180,14 +181,6 @@ class _Decider:
             for pool in variants:
                 pool.close()
         return decision, self.pool.steps_simulated - before, calls
-
-
-def _an_outcome(decision: Decision) -> np.ndarray:
-    """(nstate,) a state the chosen action leads to: its first sampled outcome, or, for a
-    planner that samples none (MPC), its deterministic one."""
-    if decision.samples.size:
-        return decision.samples[decision.chosen, 0]
-    return decision.candidates.boundaries[decision.chosen, 1]
 
 
 def paired_runs(w: Workload, cfg: PlannerConfig, repeats: int, tries: int = 3) -> dict:
